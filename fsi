@@ -1,0 +1,89 @@
+#!/usr/bin/env bash
+# fsi — the project's one entry point.
+#   ./fsi setup              install the Debian packages the build needs (no-op when present)
+#   ./fsi build              configure + build (Release) into ./build
+#   ./fsi run SCENE [--out DIR] [launcher options]   run any scene; writes DIR/summary.json
+#   ./fsi test [ctest args]  setup + build + run the default test suite
+#   ./fsi bench [filter]     setup + build + run the benchmarks
+#   ./fsi demo               setup + build + run the main job (the document's flap scene)
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+BUILD="${FSI_BUILD_DIR:-$ROOT/build}"
+JOBS="${FSI_JOBS:-$(nproc)}"
+DEMO_SCENE="$ROOT/configs/flap_re125_c1e5.toml"
+
+PACKAGES=(build-essential cmake pkg-config git
+  libeigen3-dev libzmq3-dev cppzmq-dev libflatbuffers-dev flatbuffers-compiler
+  libfftw3-dev libgtest-dev libgmock-dev googletest libtomlplusplus-dev libcli11-dev
+  nlohmann-json3-dev libbenchmark-dev
+  python3-zmq python3-flatbuffers python3-numpy python3-matplotlib)
+
+say() { printf '\033[1mfsi:\033[0m %s\n' "$*" >&2; }
+die() { printf '\033[1;31mfsi: error:\033[0m %s\n' "$*" >&2; exit "${2:-1}"; }
+
+cmd_setup() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]} == 0)); then say "setup: all ${#PACKAGES[@]} packages present"; return 0; fi
+  say "setup: installing ${missing[*]}"
+  local sudo=""
+  if [[ $(id -u) -ne 0 ]]; then command -v sudo >/dev/null || die "need root or sudo to install: ${missing[*]}"; sudo=sudo; fi
+  $sudo apt-get update -qq || die "apt-get update failed; check the network or install by hand: ${missing[*]}"
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" \
+    || die "apt-get install failed for: ${missing[*]}"
+}
+
+cmd_build() {
+  cmake -S "$ROOT" -B "$BUILD" -DCMAKE_BUILD_TYPE=Release ${FSI_CMAKE_ARGS:-} >/dev/null \
+    || die "cmake configure failed (see output above); try './fsi setup' first"
+  cmake --build "$BUILD" -j "$JOBS" || die "build failed"
+}
+
+cmd_run() {
+  [[ $# -ge 1 ]] || die "usage: ./fsi run SCENE.toml [--out DIR]" 2
+  [[ -x "$BUILD/bin/fsi-launch" ]] || { say "no build found; building first"; cmd_build; }
+  exec "$BUILD/bin/fsi-launch" --bin-dir "$BUILD/bin" --root "$ROOT" "$@"
+}
+
+cmd_test() {
+  cmd_setup; cmd_build
+  cd "$BUILD"
+  ctest --output-on-failure -j "$JOBS" -LE "slow|study" --timeout 600 "$@"
+}
+
+cmd_bench() {
+  cmd_setup; cmd_build
+  local found=0
+  for b in "$BUILD"/bin/bench_*; do
+    [[ -x "$b" ]] || continue
+    found=1
+    if [[ $# -ge 1 ]]; then [[ "$(basename "$b")" == *"$1"* ]] || continue; fi
+    say "running $(basename "$b")"; "$b"
+  done
+  ((found)) || die "no benchmarks were built"
+}
+
+cmd_demo() {
+  cmd_setup; cmd_build
+  local out="${1:-$ROOT/out/demo}"
+  say "running the document's flap (Re = 125, c_d = 1e5) into $out"
+  "$BUILD/bin/fsi-launch" --bin-dir "$BUILD/bin" --root "$ROOT" "$DEMO_SCENE" --out "$out"
+  if [[ -x /usr/bin/python3 && -f "$ROOT/scripts/plot_run.py" ]]; then
+    /usr/bin/python3 "$ROOT/scripts/plot_run.py" "$out" || say "plotting failed (the run itself succeeded)"
+  fi
+  say "done: $out/summary.json, plots in $out/*.png, ParaView: open $out/*.pvd"
+}
+
+sub="${1:-help}"; shift || true
+case "$sub" in
+  setup) cmd_setup ;;
+  build) cmd_build ;;
+  run)   cmd_run "$@" ;;
+  test)  cmd_test "$@" ;;
+  bench) cmd_bench "$@" ;;
+  demo)  cmd_demo "$@" ;;
+  help|-h|--help) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' ;;
+  *) die "unknown command '$sub'; try ./fsi help" 2 ;;
+esac

@@ -1,0 +1,8 @@
+# protocol/: scene reading (shared by every participant's adapter), the FlatBuffers schema,
+# codec, ZeroMQ transport and participant API.
+add_subdirectory(scene)
+foreach(sub schema transport participant)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

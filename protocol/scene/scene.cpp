@@ -1,0 +1,225 @@
+#include "scene.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace fsi::scene {
+namespace {
+std::string fmt_num(double v) {
+  std::ostringstream s;
+  s.precision(12);
+  s << v;
+  return s.str();
+}
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a float";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+std::string join(const std::vector<std::string>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", \"" : "\"") + v[i] + "\"";
+  return s;
+}
+}  // namespace
+
+bool Range::contains(double v) const {
+  if (!std::isfinite(v)) return false;
+  if (lo_open ? !(v > lo) : !(v >= lo)) return false;
+  if (hi_open ? !(v < hi) : !(v <= hi)) return false;
+  return true;
+}
+
+std::string Range::describe() const {
+  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+  if (!has_lo && !has_hi) return "any finite number";
+  if (has_lo && !has_hi) return std::string(lo_open ? "> " : ">= ") + fmt_num(lo);
+  if (!has_lo) return std::string(hi_open ? "< " : "<= ") + fmt_num(hi);
+  return std::string(lo_open ? "(" : "[") + fmt_num(lo) + ", " + fmt_num(hi) + (hi_open ? ")" : "]");
+}
+
+Table::Table(const toml::table* t, std::string path, std::shared_ptr<const std::string> file)
+    : t_(t), path_(std::move(path)), file_(std::move(file)) {}
+
+std::string Table::key_path(std::string_view key) const {
+  return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+}
+
+bool Table::has(std::string_view key) const { return t_ && t_->contains(key); }
+
+const toml::node* Table::node(std::string_view key) const {
+  read_.emplace(key);
+  return t_ ? t_->get(key) : nullptr;
+}
+
+std::string Table::where(std::string_view key) const {
+  const toml::node* n = t_ ? t_->get(key) : nullptr;
+  const toml::source_region& src = n ? n->source() : (t_ ? t_->source() : toml::source_region{});
+  std::ostringstream s;
+  s << *file_;
+  if (src.begin.line) s << ":" << src.begin.line << ":" << src.begin.column;
+  return s.str();
+}
+
+void Table::fail(std::string_view key, const std::string& message) const {
+  throw SceneError(where(key) + ": key '" + key_path(key) + "': " + message);
+}
+
+double Table::number(std::string_view key, Range r) const {
+  const toml::node* n = node(key);
+  if (!n) fail(key, "missing (required); accepted: a number " + r.describe());
+  double v = 0;
+  if (auto f = n->as_floating_point()) v = f->get();
+  else if (auto i = n->as_integer()) v = double(i->get());
+  else fail(key, "expected a number, found " + type_name(*n));
+  if (!r.contains(v)) fail(key, "value " + fmt_num(v) + " is out of range; accepted: " + r.describe());
+  return v;
+}
+
+double Table::number_or(std::string_view key, double fallback, Range r) const {
+  if (!has(key)) { read_.emplace(key); return fallback; }
+  return number(key, r);
+}
+
+long long Table::integer(std::string_view key, Range r) const {
+  const toml::node* n = node(key);
+  if (!n) fail(key, "missing (required); accepted: an integer " + r.describe());
+  auto i = n->as_integer();
+  if (!i) fail(key, "expected an integer, found " + type_name(*n));
+  const long long v = i->get();
+  if (!r.contains(double(v))) fail(key, "value " + std::to_string(v) + " is out of range; accepted: " + r.describe());
+  return v;
+}
+
+long long Table::integer_or(std::string_view key, long long fallback, Range r) const {
+  if (!has(key)) { read_.emplace(key); return fallback; }
+  return integer(key, r);
+}
+
+bool Table::boolean_or(std::string_view key, bool fallback) const {
+  const toml::node* n = node(key);
+  if (!n) return fallback;
+  auto b = n->as_boolean();
+  if (!b) fail(key, "expected true or false, found " + type_name(*n));
+  return b->get();
+}
+
+std::string Table::string(std::string_view key, const std::vector<std::string>& choices) const {
+  const toml::node* n = node(key);
+  if (!n) fail(key, choices.empty() ? "missing (required string)" : "missing (required); accepted: " + join(choices));
+  auto s = n->as_string();
+  if (!s) fail(key, "expected a string, found " + type_name(*n));
+  std::string v = s->get();
+  if (!choices.empty()) {
+    bool ok = false;
+    for (auto& c : choices) ok = ok || c == v;
+    if (!ok) fail(key, "unknown value \"" + v + "\"; accepted: " + join(choices));
+  }
+  return v;
+}
+
+std::string Table::string_or(std::string_view key, std::string fallback, const std::vector<std::string>& choices) const {
+  if (!has(key)) { read_.emplace(key); return fallback; }
+  return string(key, choices);
+}
+
+std::vector<double> Table::numbers(std::string_view key, std::optional<std::size_t> length) const {
+  auto v = numbers_opt(key, length);
+  if (!v) fail(key, "missing (required array of numbers)");
+  return *v;
+}
+
+std::optional<std::vector<double>> Table::numbers_opt(std::string_view key, std::optional<std::size_t> length) const {
+  const toml::node* n = node(key);
+  if (!n) return std::nullopt;
+  auto a = n->as_array();
+  if (!a) fail(key, "expected an array of numbers, found " + type_name(*n));
+  std::vector<double> out;
+  for (auto& e : *a) {
+    if (auto f = e.as_floating_point()) out.push_back(f->get());
+    else if (auto i = e.as_integer()) out.push_back(double(i->get()));
+    else fail(key, "array element is " + type_name(e) + ", expected a number");
+  }
+  if (length && out.size() != *length)
+    fail(key, "expected " + std::to_string(*length) + " numbers, found " + std::to_string(out.size()));
+  return out;
+}
+
+Table Table::sub(std::string_view key) const {
+  auto t = sub_opt(key);
+  if (!t) fail(key, "missing (required table [" + key_path(key) + "])");
+  return *t;
+}
+
+std::optional<Table> Table::sub_opt(std::string_view key) const {
+  const toml::node* n = node(key);
+  if (!n) return std::nullopt;
+  auto t = n->as_table();
+  if (!t) fail(key, "expected a table, found " + type_name(*n));
+  return Table(t, key_path(key), file_);
+}
+
+std::vector<Table> Table::tables(std::string_view key) const {
+  const toml::node* n = node(key);
+  std::vector<Table> out;
+  if (!n) return out;
+  auto a = n->as_array();
+  if (!a) {
+    if (auto t = n->as_table()) { out.emplace_back(t, key_path(key), file_); return out; }
+    fail(key, "expected an array of tables [[" + key_path(key) + "]], found " + type_name(*n));
+  }
+  std::size_t k = 0;
+  for (auto& e : *a) {
+    auto t = e.as_table();
+    if (!t) fail(key, "array element is " + type_name(e) + ", expected a table");
+    out.emplace_back(t, key_path(key) + "[" + std::to_string(k++) + "]", file_);
+  }
+  return out;
+}
+
+void Table::finish(const std::vector<std::string>& ignore) const {
+  if (!t_) return;
+  for (auto&& [k, v] : *t_) {
+    const std::string key(k.str());
+    if (read_.count(key)) continue;
+    bool skip = false;
+    for (auto& i : ignore) skip = skip || i == key;
+    if (skip) continue;
+    std::string known;
+    for (auto& r : read_) known += (known.empty() ? "" : ", ") + r;
+    fail(key, "unknown key (a typo?); keys read here: " + (known.empty() ? std::string("none") : known));
+  }
+}
+
+Scene Scene::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SceneError(path + ": cannot open the scene file (check the path)");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse(ss.str(), path);
+}
+
+Scene Scene::parse(std::string_view text, const std::string& source_name) {
+  Scene s;
+  s.file_ = std::make_shared<const std::string>(source_name);
+  try {
+    s.doc_ = std::make_shared<toml::table>(toml::parse(text, source_name));
+  } catch (const toml::parse_error& e) {
+    std::ostringstream m;
+    m << source_name << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": TOML syntax error: " << e.description();
+    throw SceneError(m.str());
+  }
+  return s;
+}
+
+Table Scene::root() const { return Table(doc_.get(), "", file_); }
+
+}  // namespace fsi::scene
