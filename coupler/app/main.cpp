@@ -1,0 +1,77 @@
+// fsi-coupler --scene F --out DIR [--endpoint E] [--check]
+// Binds the ROUTER on [coupling].endpoint (or --endpoint), writes DIR/coupler.endpoint, runs
+// the coupling and writes DIR/coupling.csv and DIR/coupler.summary.json (also on failure).
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "core/coupler.hpp"
+#include "scene/scene.hpp"
+#ifdef FSI_HAVE_MAPPING_LIB
+namespace fsi::coupler {
+void register_mappings(MappingRegistry&);
+}
+#endif
+
+namespace {
+void write_summary(const std::string& out, const std::string& name, nlohmann::json j) {
+  if (out.empty()) return;
+  std::filesystem::create_directories(out);
+  const std::string tmp = out + "/" + name + ".summary.json.tmp";
+  std::ofstream(tmp) << j.dump(2) << "\n";
+  std::filesystem::rename(tmp, out + "/" + name + ".summary.json");
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)"};
+  std::string scene_path, out, endpoint, name = "coupler";
+  bool check = false;
+  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
+  app.add_option("--out", out, "output directory");
+  app.add_option("--endpoint", endpoint, "endpoint to bind (overrides [coupling].endpoint)");
+  app.add_option("--name", name, "process name (for the summary file)");
+  app.add_flag("--check", check, "validate [coupling] and exit");
+  CLI11_PARSE(app, argc, argv);
+#ifdef FSI_HAVE_MAPPING_LIB
+  fsi::coupler::register_mappings(fsi::coupler::MappingRegistry::instance());
+#endif
+  fsi::coupler::CouplerConfig cfg;
+  try {
+    auto scene = fsi::scene::Scene::load(scene_path);
+    auto root = scene.root();
+    cfg = fsi::coupler::read_config(root.sub("coupling"));
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << "\n";
+    if (!check) write_summary(out, name, {{"status", "failed"}, {"error", e.what()}});
+    return fsi::scene::exit_code_bad_scene;
+  }
+  if (check) return 0;
+  if (!endpoint.empty()) cfg.endpoint = endpoint;
+  std::signal(SIGTERM, [](int) { fsi::coupler::Coupler::request_stop(); });
+  std::signal(SIGINT, [](int) { fsi::coupler::Coupler::request_stop(); });
+  std::unique_ptr<fsi::coupler::Coupler> c;
+  try {
+    c = std::make_unique<fsi::coupler::Coupler>(cfg, out);
+    c->publish_endpoint();
+    std::cerr << "coupler: listening on " << c->endpoint() << "\n";
+    c->run();
+    std::cerr << "coupler: " << c->windows_done() << " windows done\n";
+    write_summary(out, name, c->summary());
+    return 0;
+  } catch (const fsi::coupler::CouplingFailure& f) {
+    std::cerr << "coupler: error: " << f.what() << "\n";
+    write_summary(out, name, c ? c->summary() : nlohmann::json{{"status", "failed"}, {"error", f.what()}, {"culprit", f.culprit()}});
+    return f.exit_code;
+  } catch (const std::exception& e) {
+    std::cerr << "coupler: error: " << e.what() << "\n";
+    auto j = c ? c->summary() : nlohmann::json{};
+    j["status"] = "failed";
+    j["error"] = e.what();
+    write_summary(out, name, j);
+    return 1;
+  }
+}

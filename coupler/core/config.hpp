@@ -1,0 +1,31 @@
+// The [coupling] table of a scene (owned by fsi-coupler).
+#pragma once
+#include "schema/codec.hpp"
+#include "scene/scene.hpp"
+
+#include <optional>
+#include <string>
+
+namespace fsi::coupler {
+
+struct CouplerConfig {
+  SchemeKind scheme = SchemeKind::ExplicitSerial;
+  std::string endpoint = "tcp://127.0.0.1:*";  // wildcard port: parallel runs never collide
+  std::string fluid = "fluid";                  // participant names the coupler expects
+  std::string structure = "structure";
+  unsigned windows = 0;                         // number of windows, or
+  double end_time_s = 0.0;                      // simulated end time (windows = round(end / window))
+  std::optional<unsigned> substeps;             // if given, the dt ratio must equal it
+  std::string mapping = "nearest-neighbour";
+  double window_timeout_s = 120.0;              // application deadline per window (stuck solver)
+  double handshake_timeout_s = 60.0;
+  double heartbeat_timeout_s = 1.0;             // dead/frozen peer detection (ZMQ heartbeats)
+  double finalize_timeout_s = 5.0;
+  double max_message_mb = 1024.0;
+};
+
+// Reads and validates [coupling]; errors name file:line:key (scene::SceneError).
+CouplerConfig read_config(const scene::Table& coupling);
+SchemeKind parse_scheme(const std::string& s);
+
+}  // namespace fsi::coupler

@@ -1,0 +1,575 @@
+#include "core/coupler.hpp"
+
+#include <sys/resource.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "core/units.hpp"
+
+namespace fsi::coupler {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+std::atomic<bool> g_stop{false};
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(12);
+  s << v;
+  return s.str();
+}
+std::string name_of_identity(const std::string& id) { return id.substr(0, id.find('/')); }
+double cpu_time_s() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+double max_norm(std::span<const Vec2> v) {
+  double m = 0;
+  for (auto& p : v) m = std::max(m, p.x * p.x + p.y * p.y);
+  return std::sqrt(m);
+}
+}  // namespace
+
+void Coupler::request_stop() { g_stop = true; }
+
+Coupler::Coupler(CouplerConfig cfg, std::string out_dir) : cfg_(std::move(cfg)), out_dir_(std::move(out_dir)) {
+  t_start_ = Clock::now();
+  scheme_ = make_scheme(cfg_.scheme);
+  fluid_.name = cfg_.fluid;
+  fluid_.role = Role::Fluid;
+  structure_.name = cfg_.structure;
+  structure_.role = Role::Structure;
+  transport::Options o;
+  o.heartbeat_interval_ms = std::max(20, int(cfg_.heartbeat_timeout_s * 1000 / 5));
+  o.heartbeat_timeout_ms = int(cfg_.heartbeat_timeout_s * 1000);
+  o.max_message_bytes = std::int64_t(cfg_.max_message_mb * 1024 * 1024);
+  o.linger_ms = 2000;
+  o.send_timeout_ms = int(cfg_.window_timeout_s * 1000);
+  max_bytes_ = std::size_t(o.max_message_bytes);
+  router_ = std::make_unique<transport::Router>(ctx_, cfg_.endpoint, o);
+  endpoint_ = router_->endpoint();
+  if (!out_dir_.empty()) {
+    std::filesystem::create_directories(out_dir_);
+    csv_.open(out_dir_ + "/coupling.csv");
+    csv_ << "window,time_s,iterations,max_force_N,max_displacement_m,wait_s,exchange_s\n";
+  }
+}
+
+Coupler::~Coupler() = default;
+
+void Coupler::publish_endpoint() const {
+  if (out_dir_.empty()) return;
+  const std::string tmp = out_dir_ + "/coupler.endpoint.tmp", dst = out_dir_ + "/coupler.endpoint";
+  {
+    std::ofstream f(tmp);
+    f << endpoint_ << "\n";
+  }
+  std::filesystem::rename(tmp, dst);
+}
+
+void Coupler::failure(const std::string& culprit, const std::string& what, int code) {
+  CouplingFailure f(culprit, what);
+  f.exit_code = code;
+  throw f;
+}
+
+PeerState* Coupler::by_identity(const std::string& id) {
+  if (fluid_.identity == id) return &fluid_;
+  if (structure_.identity == id) return &structure_;
+  return nullptr;
+}
+
+void Coupler::send_to(PeerState& p, flatbuffers::FlatBufferBuilder& b, wire::Body type, flatbuffers::Offset<void> body) {
+  proto::Header h{"coupler", ++p.seq_out, p.input_window, p.input_iteration};
+  auto buf = proto::finish(b, h, type, body);
+  bytes_out_ += buf.size();
+  if (!router_->send(p.identity, std::move(buf)))
+    failure(p.name, "cannot reach participant '" + p.name + "' (its process died or disconnected)");
+}
+
+void Coupler::probe_peers() {
+  for (PeerState* p : {&fluid_, &structure_}) {
+    if (p->identity.empty() || p->finalized) continue;
+    flatbuffers::FlatBufferBuilder b(128);
+    auto body = wire::CreatePing(b);
+    proto::Header h{"coupler", ++p->seq_out, p->input_window, p->input_iteration};
+    if (!router_->send(p->identity, proto::finish(b, h, wire::Body::Ping, body.Union())))
+      failure(p->name, "lost the connection to participant '" + p->name + "': its process died or froze (no heartbeat for " +
+                           fmt(cfg_.heartbeat_timeout_s) + " s)");
+  }
+}
+
+const wire::Message& Coupler::check(PeerState& p, const transport::Frame& f) {
+  const wire::Message* m = nullptr;
+  try {
+    m = &proto::decode(f.bytes(), max_bytes_, p.name);
+  } catch (const proto::ProtocolError& e) {
+    failure(p.name, e.what());
+  }
+  if (m->seq() != p.seq_in + 1)
+    failure(p.name, "out-of-order message from participant '" + p.name + "': sequence number " + std::to_string(m->seq()) +
+                        " after " + std::to_string(p.seq_in));
+  p.seq_in = m->seq();
+  if (m->sender()->string_view() != p.name)
+    failure(p.name, "participant '" + p.name + "' sent a message signed '" + m->sender()->str() + "'");
+  if (m->body_type() == wire::Body::Error) {
+    const auto* e = m->body_as_Error();
+    failure(p.name, "participant '" + p.name + "' failed: " + (e->reason() ? e->reason()->str() : "(no reason given)"));
+  }
+  return *m;
+}
+
+transport::Frame Coupler::next_from(PeerState& p, double timeout_s, const char* what, const wire::Message*& m) {
+  const auto t0 = Clock::now();
+  int probes_left = 0;
+  for (;;) {
+    if (!p.queue.empty()) {
+      transport::Frame f = std::move(p.queue.front());
+      p.queue.pop_front();
+      m = &check(p, f);
+      if (m->body_type() == wire::Body::MeshUpdate) {
+        handle_mesh_update(p, *m);
+        continue;
+      }
+      win_wait_s_ += since(t0);
+      return f;
+    }
+    if (g_stop) failure("coupler", "the coupler was interrupted by a signal");
+    if (since(t0) > timeout_s)
+      failure(p.name, "participant '" + p.name + "' sent nothing for " + fmt(timeout_s) + " s while the coupler waited for " +
+                          what + " (stuck or too slow: raise [coupling] window_timeout_s if it is just slow)");
+    auto r = router_->wait(std::chrono::milliseconds(50));
+    if (r.disconnected) probes_left = 20;  // the pipe may be torn down just after the event
+    if (probes_left > 0) {
+      --probes_left;
+      probe_peers();
+    }
+    if (!r.message) continue;
+    bytes_in_ += r.message->frame.size();
+    PeerState* from = by_identity(r.message->peer);
+    if (!from) {
+      std::cerr << "coupler: ignoring a message from unknown connection '" << r.message->peer << "'\n";
+      continue;
+    }
+    // an Error from anyone stops the run at once, whoever we are waiting for
+    if (from != &p) {
+      const auto& fr = r.message->frame;
+      bool is_error = false;
+      try {
+        const auto& mm = proto::decode(fr.bytes(), max_bytes_, from->name);
+        is_error = mm.body_type() == wire::Body::Error;
+      } catch (const proto::ProtocolError&) {
+        is_error = true;  // refused: check() below reports it
+      }
+      from->queue.push_back(std::move(r.message->frame));
+      if (is_error) {
+        transport::Frame f = std::move(from->queue.back());
+        from->queue.pop_back();
+        check(*from, f);  // throws
+      }
+      continue;
+    }
+    p.queue.push_back(std::move(r.message->frame));
+  }
+}
+
+void Coupler::handle_mesh_update(PeerState& p, const wire::Message& m) {
+  const auto* u = m.body_as_MeshUpdate();
+  auto pts = proto::as_span(u->points());
+  auto vol = proto::as_span(u->volumes());
+  if (pts.empty()) failure(p.name, "participant '" + p.name + "' sent an empty MeshUpdate");
+  if (pts.size() != vol.size())
+    failure(p.name, "participant '" + p.name + "' sent a MeshUpdate with " + std::to_string(pts.size()) + " points but " +
+                        std::to_string(vol.size()) + " volumes");
+  try {
+    proto::require_finite(pts, p.name, "mesh points");
+    proto::require_finite(vol, p.name, "mesh volumes");
+  } catch (const proto::ProtocolError& e) {
+    failure(p.name, e.what());
+  }
+  p.points.assign(pts.begin(), pts.end());
+  p.volumes.assign(vol.begin(), vol.end());
+  const bool was_pending = p.mesh_pending;
+  p.mesh_pending = false;
+  p.has_output = false;  // the old output no longer matches the mesh
+  if (!was_pending) p.remeshed = true;  // the peer learns the new mesh with its next input
+  if (!fluid_.mesh_pending && !structure_.mesh_pending) build_mappings();
+}
+
+void Coupler::build_mappings() {
+  for (PeerState* p : {&fluid_, &structure_}) {
+    p->points_m.resize(p->points.size());
+    units::convert_points(p->units, UnitSystem::si(), p->points, p->points_m);
+  }
+  forces_map_ = MappingRegistry::instance().make(cfg_.mapping, Constraint::Conservative);
+  motion_map_ = MappingRegistry::instance().make(cfg_.mapping, Constraint::Consistent);
+  forces_map_->compute(fluid_.points_m, structure_.points_m);
+  motion_map_->compute(structure_.points_m, fluid_.points_m);
+}
+
+void Coupler::welcome(PeerState& to, const PeerState& peer) {
+  flatbuffers::FlatBufferBuilder b(peer.points.size() * 24 + 1024);
+  std::span<Vec2> pts;
+  auto pv = proto::vec2s_uninitialized(b, peer.points.size(), pts);
+  units::convert_points(peer.units, to.units, peer.points, pts);
+  std::vector<double> vol(peer.volumes.size());
+  units::convert_volumes(peer.units, peer.depth_m, to.units, to.depth_m, peer.volumes, vol);
+  auto vv = b.CreateVector(vol);
+  auto pn = b.CreateString(peer.name);
+  std::vector<std::string> wf, rf;
+  if (to.role == Role::Fluid) {
+    wf = {fields::marker_forces};
+    rf = {fields::displacements, fields::velocities};
+  } else {
+    wf = {fields::displacements, fields::velocities};
+    rf = {fields::body_force_density};
+  }
+  auto w = b.CreateVectorOfStrings(wf);
+  auto r = b.CreateVectorOfStrings(rf);
+  auto body = wire::CreateWelcome(b, pn, pv, vv, to.window_own, to.substeps, wire::Scheme(int(cfg_.scheme)), windows_, w, r,
+                                  cfg_.window_timeout_s);
+  send_to(to, b, wire::Body::Welcome, body.Union());
+}
+
+void Coupler::handshake() {
+  const auto t0 = Clock::now();
+  int probes_left = 0;
+  while (!(fluid_.hello && structure_.hello)) {
+    if (g_stop) failure("coupler", "the coupler was interrupted by a signal");
+    if (since(t0) > cfg_.handshake_timeout_s) {
+      const PeerState& missing = fluid_.hello ? structure_ : fluid_;
+      failure(missing.name, "participant '" + missing.name + "' did not say Hello within " + fmt(cfg_.handshake_timeout_s) +
+                                " s ([coupling] handshake_timeout_s); is it running and connected to " + endpoint_ + "?");
+    }
+    auto r = router_->wait(std::chrono::milliseconds(50));
+    if (r.disconnected) probes_left = 20;
+    if (probes_left > 0) --probes_left, probe_peers();
+    if (!r.message) continue;
+    bytes_in_ += r.message->frame.size();
+    const std::string id = r.message->peer;
+    const std::string claimed = name_of_identity(id);
+    PeerState* known = by_identity(id);
+    if (known) {  // a second message before the Welcome
+      const auto& m = check(*known, r.message->frame);
+      failure(known->name, std::string("participant '") + known->name + "' sent " + proto::body_name(m.body_type()) +
+                               " before the Welcome");
+    }
+    const wire::Message* m = nullptr;
+    try {
+      m = &proto::decode(r.message->frame.bytes(), max_bytes_, claimed);
+    } catch (const proto::ProtocolError& e) {
+      // tell the sender why, then stop
+      if (claimed == fluid_.name && fluid_.identity.empty()) fluid_.identity = id;
+      if (claimed == structure_.name && structure_.identity.empty()) structure_.identity = id;
+      failure(claimed, e.what());
+    }
+    if (m->body_type() != wire::Body::Hello)
+      failure(claimed, std::string("participant '") + claimed + "' sent " + proto::body_name(m->body_type()) + " before its Hello");
+    const auto* h = m->body_as_Hello();
+    const std::string name = h->name() ? h->name()->str() : "";
+    PeerState* p = name == fluid_.name ? &fluid_ : name == structure_.name ? &structure_ : nullptr;
+    if (!p)
+      failure(name, "unknown participant '" + name + "': the scene's [coupling] expects '" + fluid_.name + "' (fluid) and '" +
+                        structure_.name + "' (structure)");
+    if (p->hello)
+      failure(name, "a second participant called '" + name + "' said Hello (two processes started with the same --name?)");
+    p->identity = id;
+    p->seq_in = m->seq();
+    if (m->seq() != 1) failure(name, "participant '" + name + "': the Hello must be its first message (seq " + std::to_string(m->seq()) + ")");
+    if (h->schema_version() != proto::schema_version)
+      failure(name, "participant '" + name + "' speaks schema version " + std::to_string(h->schema_version()) +
+                        ", the coupler speaks version " + std::to_string(proto::schema_version));
+    const Role role = Role(int(h->role()));
+    if (role != p->role)
+      failure(name, "participant '" + name + "' declared role '" + role_name(role) + "' but the scene names it as the " +
+                        role_name(p->role));
+    p->units = proto::from_wire(h->units());
+    if (p->units.kind == UnitSystem::Kind::Nondimensional &&
+        !(p->units.length_m > 0 && p->units.velocity_m_s > 0 && p->units.density_kg_m3 > 0))
+      failure(name, "participant '" + name + "' declared invalid units " + p->units.describe());
+    p->dt = h->dt();
+    if (!(p->dt > 0) || !std::isfinite(p->dt)) failure(name, "participant '" + name + "' declared dt = " + fmt(p->dt));
+    p->depth_m = h->depth_m();
+    if (!(p->depth_m > 0) || !std::isfinite(p->depth_m))
+      failure(name, "participant '" + name + "' declared depth " + fmt(p->depth_m) + " m");
+    auto pts = proto::as_span(h->points());
+    auto vol = proto::as_span(h->volumes());
+    if (pts.size() != vol.size())
+      failure(name, "participant '" + name + "' declared " + std::to_string(pts.size()) + " mesh points but " +
+                        std::to_string(vol.size()) + " volumes");
+    try {
+      proto::require_finite(pts, name, "mesh points");
+      proto::require_finite(vol, name, "mesh volumes");
+    } catch (const proto::ProtocolError& e) {
+      failure(name, e.what());
+    }
+    for (std::size_t i = 0; i < vol.size(); ++i)
+      if (!(vol[i] > 0)) failure(name, "participant '" + name + "': mesh volume[" + std::to_string(i) + "] = " + fmt(vol[i]) + " must be > 0");
+    p->points.assign(pts.begin(), pts.end());
+    p->volumes.assign(vol.begin(), vol.end());
+    p->mesh_pending = pts.empty();
+    p->hello = true;
+  }
+  if (fluid_.mesh_pending && structure_.mesh_pending)
+    failure(structure_.name, "neither participant declared an interface mesh (at least one must, in its Hello)");
+
+  // time windows: the fluid step is the window; the structure sub-cycles N = dt_f / dt_s
+  window_s_ = units::time_to_si(fluid_.units, fluid_.dt);
+  const double dt_s = units::time_to_si(structure_.units, structure_.dt);
+  const double ratio = window_s_ / dt_s;
+  const double n = std::round(ratio);
+  if (n < 1 || std::abs(ratio - n) > 1e-12 * ratio)
+    failure(structure_.name, "participant '" + structure_.name + "' declared dt = " + fmt(dt_s) + " s, which does not divide the window " +
+                                 "(the fluid step " + fmt(fluid_.dt) + " = " + fmt(window_s_) + " s) into a whole number of steps: ratio " +
+                                 fmt(ratio) + " (tolerance 1e-12); choose dt_s = window / N",
+            2);
+  if (cfg_.substeps && *cfg_.substeps != unsigned(n))
+    failure(structure_.name, "[coupling] substeps = " + std::to_string(*cfg_.substeps) + " but the declared time steps give N = " +
+                                 fmt(n) + " (" + fmt(window_s_) + " s / " + fmt(dt_s) + " s)",
+            2);
+  fluid_.substeps = 1;
+  fluid_.window_own = fluid_.dt;
+  structure_.substeps = unsigned(n);
+  structure_.window_own = units::time_from_si(structure_.units, window_s_);
+  if (cfg_.windows > 0) {
+    windows_ = cfg_.windows;
+  } else {
+    const double w = cfg_.end_time_s / window_s_;
+    windows_ = unsigned(std::max(1.0, std::round(w)));
+    if (std::abs(w - std::round(w)) > 1e-6 * w)
+      failure("coupler", "[coupling] end_time_s = " + fmt(cfg_.end_time_s) + " s is not a whole number of windows of " + fmt(window_s_) + " s", 2);
+  }
+  welcome(fluid_, structure_);
+  welcome(structure_, fluid_);
+  // phase (c): whoever had no mesh sends it now
+  for (PeerState* p : {&fluid_, &structure_}) {
+    if (!p->mesh_pending) continue;
+    const wire::Message* m = nullptr;
+    transport::Frame f = next_from(*p, cfg_.handshake_timeout_s, "its MeshUpdate (it declared no mesh in its Hello)", m);
+    failure(p->name, std::string("participant '") + p->name + "' sent " + proto::body_name(m->body_type()) +
+                         " instead of its MeshUpdate (its Hello had no mesh)");
+  }
+  build_mappings();
+}
+
+void Coupler::receive(Side side) {
+  PeerState& p = peer(side);
+  const wire::Message* m = nullptr;
+  transport::Frame f = next_from(p, cfg_.window_timeout_s, "its window output", m);
+  const auto t0 = Clock::now();
+  if (m->body_type() != wire::Body::WindowDone)
+    failure(p.name, std::string("participant '") + p.name + "' sent " + proto::body_name(m->body_type()) +
+                        " while the coupler expected its output of window " + std::to_string(p.input_window));
+  if (m->window() != p.input_window || m->iteration() != p.input_iteration)
+    failure(p.name, "out-of-order message from participant '" + p.name + "': output of window " + std::to_string(m->window()) +
+                        " (iteration " + std::to_string(m->iteration()) + "), expected window " + std::to_string(p.input_window) +
+                        " (iteration " + std::to_string(p.input_iteration) + ")");
+  const auto* d = m->body_as_WindowDone();
+  // dt-ratio enforcement: exactly N steps reaching exactly the end of the window
+  const double t_expected = double(p.input_window + 1) * p.window_own;
+  if (d->steps() != p.substeps || std::abs(d->time() - t_expected) > 1e-9 * t_expected)
+    failure(p.name, "participant '" + p.name + "' advanced window " + std::to_string(p.input_window) + " in " +
+                        std::to_string(d->steps()) + " steps to t = " + fmt(d->time()) + "; the window allows exactly " +
+                        std::to_string(p.substeps) + " steps of " + fmt(p.window_own / p.substeps) + " to t = " + fmt(t_expected) +
+                        " (its own units)");
+  auto field = [&](const char* name) {
+    const auto* fl = proto::find_field(d->fields(), name);
+    if (!fl) failure(p.name, "participant '" + p.name + "' sent no '" + name + "' in its output of window " + std::to_string(p.input_window));
+    auto v = proto::as_span(fl->values());
+    try {
+      proto::require_length(v.size(), p.points.size(), p.name, name);
+      proto::require_finite(v, p.name, name);
+    } catch (const proto::ProtocolError& e) {
+      failure(p.name, e.what());
+    }
+    return v;
+  };
+  if (side == Side::Fluid) {
+    p.out1 = field(fields::marker_forces);
+    p.out2 = {};
+  } else {
+    p.out1 = field(fields::displacements);
+    p.out2 = field(fields::velocities);
+  }
+  p.last = std::move(f);
+  p.has_output = true;
+  win_exchange_s_ += since(t0);
+}
+
+void Coupler::send(Side side, const WindowControl& c) {
+  const auto t0 = Clock::now();
+  PeerState& p = peer(side);
+  PeerState& other = peer(side == Side::Fluid ? Side::Structure : Side::Fluid);
+  if (p.input_sent) {
+    if (c.checkpoint == wire::Checkpoint::Read) ++p.input_iteration;
+    else ++p.input_window, p.input_iteration = 0;
+  }
+  p.input_sent = true;
+  const std::size_t n = p.points.size();
+  flatbuffers::FlatBufferBuilder b(n * (side == Side::Fluid ? 32 : 16) + 1024 + other.points.size() * 24);
+  std::vector<flatbuffers::Offset<wire::Field>> fl;
+  if (side == Side::Structure) {
+    std::span<Vec2> bfd;
+    auto v = proto::vec2s_uninitialized(b, n, bfd);
+    if (other.has_output) {
+      // seed §4: reaction force in N, conservative mapping to the nodes, b_i = F_i / dV_i
+      auto* fm = dynamic_cast<NearestNeighbourMapping*>(forces_map_.get());
+      if (fm && fm->is_identity()) {
+        units::reaction_forces_N(other.units, structure_.depth_m, other.out1, bfd);
+      } else {
+        scratch_a_.resize(other.out1.size());
+        units::reaction_forces_N(other.units, structure_.depth_m, other.out1, scratch_a_);
+        forces_map_->map(scratch_a_, bfd);
+      }
+      max_force_N_ = max_norm(bfd);
+      units::body_force_density(p.units, p.depth_m, bfd, p.volumes, bfd);
+    } else {
+      std::fill(bfd.begin(), bfd.end(), Vec2{});
+    }
+    auto nm = b.CreateString(fields::body_force_density);
+    fl.push_back(wire::CreateField(b, nm, v));
+  } else {
+    std::span<Vec2> disp, vel;
+    auto vd = proto::vec2s_uninitialized(b, n, disp);
+    if (other.has_output) {
+      auto* mm = dynamic_cast<NearestNeighbourMapping*>(motion_map_.get());
+      const bool identity = mm && mm->is_identity();
+      auto convert = [&](std::span<const Vec2> in, std::span<Vec2> out, bool velocity) {
+        // own units -> SI, consistent mapping, SI -> fluid units (seed §4: dX_l = u_i / L0)
+        std::span<Vec2> si = out;
+        if (!identity) scratch_a_.resize(in.size()), si = scratch_a_;
+        velocity ? units::velocities_to_si(other.units, in, si) : units::displacements_to_si(other.units, in, si);
+        if (!velocity) max_disp_m_ = max_norm(si);
+        if (!identity) motion_map_->map(si, out);
+        velocity ? units::velocities_from_si(p.units, out, out) : units::displacements_from_si(p.units, out, out);
+      };
+      convert(other.out1, disp, false);
+      auto vv = proto::vec2s_uninitialized(b, n, vel);
+      convert(other.out2, vel, true);
+      auto n1 = b.CreateString(fields::displacements);
+      fl.push_back(wire::CreateField(b, n1, vd));
+      auto n2 = b.CreateString(fields::velocities);
+      fl.push_back(wire::CreateField(b, n2, vv));
+    } else {
+      std::fill(disp.begin(), disp.end(), Vec2{});
+      auto vv = proto::vec2s_uninitialized(b, n, vel);
+      std::fill(vel.begin(), vel.end(), Vec2{});
+      auto n1 = b.CreateString(fields::displacements);
+      fl.push_back(wire::CreateField(b, n1, vd));
+      auto n2 = b.CreateString(fields::velocities);
+      fl.push_back(wire::CreateField(b, n2, vv));
+    }
+  }
+  auto fv = b.CreateVector(fl);
+  flatbuffers::Offset<flatbuffers::Vector<const wire::Vec2*>> pp;
+  flatbuffers::Offset<flatbuffers::Vector<double>> pv;
+  if (other.remeshed) {  // the peer re-meshed: tell this side, in its units
+    std::span<Vec2> pts;
+    pp = proto::vec2s_uninitialized(b, other.points.size(), pts);
+    units::convert_points(other.units, p.units, other.points, pts);
+    std::vector<double> vol(other.volumes.size());
+    units::convert_volumes(other.units, other.depth_m, p.units, p.depth_m, other.volumes, vol);
+    pv = b.CreateVector(vol);
+    other.remeshed = false;
+  }
+  wire::WindowDataBuilder wd(b);
+  wd.add_fields(fv);
+  wd.add_checkpoint(c.checkpoint);
+  wd.add_converged(c.converged);
+  wd.add_end(c.end);
+  if (!pp.IsNull()) wd.add_peer_points(pp), wd.add_peer_volumes(pv);
+  auto body = wd.Finish();
+  send_to(p, b, wire::Body::WindowData, body.Union());
+  win_exchange_s_ += since(t0);
+}
+
+void Coupler::log_window(unsigned k) {
+  total_wait_s_ += win_wait_s_;
+  total_exchange_s_ += win_exchange_s_;
+  if (csv_) {
+    csv_.precision(12);
+    csv_ << k << "," << double(k + 1) * window_s_ << ",1," << max_force_N_ << "," << max_disp_m_ << "," << win_wait_s_ << ","
+         << win_exchange_s_ << "\n";
+  }
+  win_wait_s_ = win_exchange_s_ = 0;
+}
+
+void Coupler::finalize_all() {
+  for (PeerState* p : {&fluid_, &structure_}) {
+    const wire::Message* m = nullptr;
+    transport::Frame f = next_from(*p, cfg_.finalize_timeout_s, "its Finalize", m);
+    if (m->body_type() != wire::Body::Finalize)
+      failure(p->name, std::string("participant '") + p->name + "' sent " + proto::body_name(m->body_type()) + " instead of Finalize");
+    flatbuffers::FlatBufferBuilder b(128);
+    auto body = wire::CreateFinalizeAck(b);
+    send_to(*p, b, wire::Body::FinalizeAck, body.Union());
+    p->finalized = true;
+  }
+}
+
+void Coupler::abort_all(const CouplingFailure& f) {
+  for (PeerState* p : {&fluid_, &structure_}) {
+    if (p->identity.empty() || p->finalized) continue;
+    try {
+      flatbuffers::FlatBufferBuilder b(512);
+      auto r = b.CreateString(f.what());
+      auto c = b.CreateString(f.culprit());
+      auto body = wire::CreateError(b, r, c);
+      proto::Header h{"coupler", ++p->seq_out, p->input_window, p->input_iteration};
+      router_->send(p->identity, proto::finish(b, h, wire::Body::Error, body.Union()));
+    } catch (...) {
+    }
+  }
+  router_->close(1000);  // bounded: a dead peer must not keep us here
+}
+
+void Coupler::run() {
+  status_ = "running";
+  try {
+    handshake();
+    scheme_->start(*this);
+    for (unsigned k = 0; k < windows_; ++k) {
+      scheme_->run_window(k, k + 1 == windows_, *this);
+      log_window(k);
+      windows_done_ = k + 1;
+    }
+    finalize_all();
+    router_->close(2000);
+    status_ = "ok";
+  } catch (const CouplingFailure& f) {
+    status_ = "failed";
+    error_ = f.what();
+    culprit_ = f.culprit();
+    if (csv_) csv_.flush();
+    abort_all(f);
+    throw;
+  }
+}
+
+nlohmann::json Coupler::summary() const {
+  nlohmann::json j;
+  j["status"] = status_;
+  if (!error_.empty()) j["error"] = error_;
+  if (!culprit_.empty()) j["culprit"] = culprit_;
+  j["wall_time_s"] = since(t_start_);
+  j["cpu_time_s"] = cpu_time_s();
+  j["scheme"] = scheme_name(cfg_.scheme);
+  j["endpoint"] = endpoint_;
+  j["windows"] = windows_;
+  j["windows_done"] = windows_done_;
+  j["steps"] = windows_done_;
+  j["window_s"] = window_s_;
+  j["substeps"] = structure_.substeps;
+  j["mapping"] = cfg_.mapping;
+  j["comm"] = {{"wait_s", total_wait_s_}, {"exchange_s", total_exchange_s_}, {"bytes_in", bytes_in_}, {"bytes_out", bytes_out_}};
+  j["headline"] = {{"windows_done", windows_done_}};
+  return j;
+}
+
+}  // namespace fsi::coupler

@@ -1,0 +1,112 @@
+// The coupler: binds the ROUTER, runs the handshake, drives a CouplingScheme window by window,
+// converts and maps the interface data (units.hpp, mapping.hpp), watches for dead, stuck and
+// misbehaving participants, and logs coupling.csv / coupler.summary.json.
+#pragma once
+#include "core/config.hpp"
+#include "core/mapping.hpp"
+#include "core/scheme.hpp"
+#include "transport/transport.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <deque>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace fsi::coupler {
+
+// A failure that stops the run; `culprit` names the participant at fault ("coupler" if none).
+class CouplingFailure : public std::runtime_error {
+ public:
+  CouplingFailure(std::string culprit, const std::string& what)
+      : std::runtime_error(what), culprit_(std::move(culprit)) {}
+  const std::string& culprit() const { return culprit_; }
+  int exit_code = 4;
+
+ private:
+  std::string culprit_;
+};
+
+struct PeerState {
+  std::string name, identity;
+  Role role = Role::Other;
+  UnitSystem units;
+  double dt = 0, depth_m = 1;
+  std::vector<Vec2> points, points_m;  // own units, metres
+  std::vector<double> volumes;
+  bool hello = false, mesh_pending = false, finalized = false, remeshed = false;
+  std::uint64_t seq_in = 0, seq_out = 0;
+  unsigned input_window = 0, input_iteration = 0;
+  bool input_sent = false;
+  double window_own = 0;  // window length in own time units
+  unsigned substeps = 1;
+  std::deque<transport::Frame> queue;  // arrived while waiting for the other participant
+  // latest output (zero-copy views into `last`)
+  transport::Frame last;
+  bool has_output = false;
+  std::span<const Vec2> out1, out2;  // fluid: marker_forces; structure: displacements, velocities
+};
+
+class Coupler final : private Exchange {
+ public:
+  explicit Coupler(CouplerConfig cfg, std::string out_dir = "");
+  ~Coupler() override;
+  const std::string& endpoint() const { return endpoint_; }  // bound endpoint
+  // Writes DIR/coupler.endpoint atomically (write + rename) when an out dir was given.
+  void publish_endpoint() const;
+  void run();  // throws CouplingFailure (after telling every participant)
+  nlohmann::json summary() const;  // status, windows_done, timings, culprit (after run())
+  unsigned windows_done() const { return windows_done_; }
+
+  // interrupt (signal handler sets it): the run stops at the next poll with a failure
+  static void request_stop();
+
+ private:
+  void receive(Side side) override;
+  void send(Side side, const WindowControl& control) override;
+
+  void handshake();
+  void welcome(PeerState& to, const PeerState& peer);
+  void build_mappings();
+  void finalize_all();
+  PeerState& peer(Side s) { return s == Side::Fluid ? fluid_ : structure_; }
+  PeerState* by_identity(const std::string& id);
+  // Decode + envelope checks (seq, sender); Error bodies become failures naming the sender.
+  const wire::Message& check(PeerState& p, const transport::Frame& f);
+  // Next message from `p` (its queue first); others' messages are queued. Ping-probes on disconnects.
+  transport::Frame next_from(PeerState& p, double timeout_s, const char* what, const wire::Message*& m);
+  void handle_mesh_update(PeerState& p, const wire::Message& m);
+  void probe_peers();
+  void send_to(PeerState& p, flatbuffers::FlatBufferBuilder& b, wire::Body type, flatbuffers::Offset<void> body);
+  [[noreturn]] void failure(const std::string& culprit, const std::string& what, int code = 4);
+  void abort_all(const CouplingFailure& f);
+  void log_window(unsigned k);
+
+  CouplerConfig cfg_;
+  std::string out_dir_;
+  zmq::context_t ctx_{1};
+  std::unique_ptr<transport::Router> router_;
+  std::string endpoint_;
+  std::unique_ptr<CouplingScheme> scheme_;
+  PeerState fluid_, structure_;
+  std::unique_ptr<Mapping> forces_map_, motion_map_;  // fluid->structure conservative, structure->fluid consistent
+  double window_s_ = 0;
+  unsigned windows_ = 0, windows_done_ = 0;
+  std::vector<Vec2> scratch_a_, scratch_b_;
+  std::size_t max_bytes_ = 0;
+
+  // per-window statistics
+  double win_wait_s_ = 0, win_exchange_s_ = 0, max_force_N_ = 0, max_disp_m_ = 0;
+  double total_wait_s_ = 0, total_exchange_s_ = 0;
+  std::uint64_t bytes_in_ = 0, bytes_out_ = 0;
+  std::ofstream csv_;
+  std::chrono::steady_clock::time_point t_start_;
+  std::string status_ = "not started", error_, culprit_;
+  bool disconnect_suspect_ = false;
+};
+
+}  // namespace fsi::coupler

@@ -1,0 +1,77 @@
+#include "core/units.hpp"
+
+#include <cassert>
+
+namespace fsi::coupler::units {
+
+static bool si(const UnitSystem& u) { return u.kind == UnitSystem::Kind::SI; }
+
+double length_scale_m(const UnitSystem& u) { return si(u) ? 1.0 : u.length_m; }
+double velocity_scale_m_s(const UnitSystem& u) { return si(u) ? 1.0 : u.velocity_m_s; }
+double time_scale_s(const UnitSystem& u) { return length_scale_m(u) / velocity_scale_m_s(u); }
+
+double force_scale_N(const UnitSystem& fluid, double depth_m) {
+  if (si(fluid)) return depth_m;                       // N/m per unit depth * depth
+  const double U = fluid.velocity_m_s, L = fluid.length_m;
+  return fluid.density_kg_m3 * U * U * L * depth_m;    // seed §4: f* = rho U0^2 / L0, times the area L0^2
+}
+
+double volume_scale_m3(const UnitSystem& u, double depth_m) {
+  if (si(u)) return 1.0;
+  return u.length_m * u.length_m * depth_m;
+}
+
+double force_density_scale_N_m3(const UnitSystem& u) {
+  if (si(u)) return 1.0;
+  return u.density_kg_m3 * u.velocity_m_s * u.velocity_m_s / u.length_m;  // seed §4: f* = rho U0^2 / L0
+}
+
+double time_to_si(const UnitSystem& u, double t) { return t * time_scale_s(u); }
+double time_from_si(const UnitSystem& u, double t_s) { return t_s / time_scale_s(u); }
+
+static void scale(std::span<const Vec2> in, std::span<Vec2> out, double s) {
+  assert(in.size() == out.size());
+  for (std::size_t i = 0; i < in.size(); ++i) out[i] = {in[i].x * s, in[i].y * s};
+}
+
+void convert_points(const UnitSystem& from, const UnitSystem& to, std::span<const Vec2> in, std::span<Vec2> out) {
+  scale(in, out, length_scale_m(from) / length_scale_m(to));
+}
+
+void convert_volumes(const UnitSystem& from, double from_depth_m, const UnitSystem& to, double to_depth_m,
+                     std::span<const double> in, std::span<double> out) {
+  const double s = volume_scale_m3(from, from_depth_m) / volume_scale_m3(to, to_depth_m);
+  for (std::size_t i = 0; i < in.size(); ++i) out[i] = in[i] * s;
+}
+
+void reaction_forces_N(const UnitSystem& fluid, double depth_m, std::span<const Vec2> marker_forces,
+                       std::span<Vec2> forces_N) {
+  // the IBM force acts ON THE FLUID; the structure feels its reaction (seed §4)
+  scale(marker_forces, forces_N, -force_scale_N(fluid, depth_m));
+}
+
+void body_force_density(const UnitSystem& structure, double structure_depth_m, std::span<const Vec2> forces_N,
+                        std::span<const double> node_volumes, std::span<Vec2> b) {
+  assert(forces_N.size() == node_volumes.size() && b.size() == forces_N.size());
+  const double vol_m3 = volume_scale_m3(structure, structure_depth_m);
+  const double to_own = 1.0 / force_density_scale_N_m3(structure);
+  for (std::size_t i = 0; i < forces_N.size(); ++i) {
+    const double inv_dV = to_own / (node_volumes[i] * vol_m3);  // seed §4: b_i = F_l dV_l / dV_i
+    b[i] = {forces_N[i].x * inv_dV, forces_N[i].y * inv_dV};
+  }
+}
+
+void displacements_to_si(const UnitSystem& u, std::span<const Vec2> in, std::span<Vec2> out_m) {
+  scale(in, out_m, length_scale_m(u));
+}
+void displacements_from_si(const UnitSystem& u, std::span<const Vec2> in_m, std::span<Vec2> out) {
+  scale(in_m, out, 1.0 / length_scale_m(u));  // seed §4: dX_l = u_i / L0
+}
+void velocities_to_si(const UnitSystem& u, std::span<const Vec2> in, std::span<Vec2> out_m_s) {
+  scale(in, out_m_s, velocity_scale_m_s(u));
+}
+void velocities_from_si(const UnitSystem& u, std::span<const Vec2> in_m_s, std::span<Vec2> out) {
+  scale(in_m_s, out, 1.0 / velocity_scale_m_s(u));
+}
+
+}  // namespace fsi::coupler::units

@@ -1,0 +1,189 @@
+#include "transport.hpp"
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+
+namespace fsi::transport {
+
+Frame::Frame(zmq::message_t&& m) : msg_(std::move(m)), size_(msg_.size()) {
+  // Small messages live inside the zmq_msg_t itself (they move with it) and may sit at
+  // addresses not aligned to 8 bytes (platform-notes): copy those into an aligned buffer.
+  const auto addr = reinterpret_cast<std::uintptr_t>(msg_.data());
+  if (size_ < 256 || addr % alignof(double) != 0) {
+    copy_.reset(new std::max_align_t[size_ / sizeof(std::max_align_t) + 1]);
+    std::memcpy(copy_.get(), msg_.data(), size_);
+  }
+}
+
+std::span<const std::byte> Frame::bytes() const {
+  const void* p = copy_ ? static_cast<const void*>(copy_.get()) : msg_.data();
+  return {static_cast<const std::byte*>(p), size_};
+}
+
+zmq::message_t zero_copy(flatbuffers::DetachedBuffer&& buf) {
+  auto* owned = new flatbuffers::DetachedBuffer(std::move(buf));
+  return zmq::message_t(
+      owned->data(), owned->size(),
+      [](void*, void* hint) { delete static_cast<flatbuffers::DetachedBuffer*>(hint); }, owned);
+}
+
+static std::string unique_monitor_address(const std::string& tag) {
+  static std::atomic<unsigned> counter{0};
+  return "inproc://fsi-monitor-" + tag + "-" + std::to_string(counter++);
+}
+
+DisconnectMonitor::DisconnectMonitor(zmq::context_t& ctx, zmq::socket_t& s, const std::string& tag) {
+  const std::string addr = unique_monitor_address(tag);
+  if (zmq_socket_monitor(s.handle(), addr.c_str(), ZMQ_EVENT_DISCONNECTED) != 0)
+    throw TransportError(std::string("zmq_socket_monitor failed: ") + zmq_strerror(zmq_errno()));
+  pair_ = zmq::socket_t(ctx, zmq::socket_type::pair);
+  pair_.set(zmq::sockopt::linger, 0);
+  pair_.connect(addr);
+}
+
+bool DisconnectMonitor::poll_disconnected() {
+  bool any = false;
+  for (;;) {
+    zmq::message_t ev;
+    auto r = pair_.recv(ev, zmq::recv_flags::dontwait);
+    if (!r) break;
+    if (ev.size() >= 2) {
+      std::uint16_t id;
+      std::memcpy(&id, ev.data(), 2);
+      if (id == ZMQ_EVENT_DISCONNECTED) any = true;
+    }
+    // second frame: the address
+    if (ev.more()) {
+      zmq::message_t addr;
+      (void)pair_.recv(addr, zmq::recv_flags::dontwait);
+    }
+  }
+  return any;
+}
+
+static void common_options(zmq::socket_t& s, const Options& o) {
+  s.set(zmq::sockopt::heartbeat_ivl, o.heartbeat_interval_ms);
+  s.set(zmq::sockopt::heartbeat_timeout, o.heartbeat_timeout_ms);
+  s.set(zmq::sockopt::heartbeat_ttl, o.heartbeat_timeout_ms);
+  s.set(zmq::sockopt::linger, o.linger_ms);
+  s.set(zmq::sockopt::sndtimeo, o.send_timeout_ms);
+  s.set(zmq::sockopt::sndhwm, o.high_water_mark);
+  s.set(zmq::sockopt::rcvhwm, o.high_water_mark);
+  s.set(zmq::sockopt::maxmsgsize, o.max_message_bytes);
+}
+
+// Poll the data socket and the monitor; EINTR is a timeout (the caller checks its signal flag).
+static int poll2(zmq::socket_t& a, zmq::socket_t& b, std::chrono::milliseconds timeout) {
+  zmq::pollitem_t items[] = {{a.handle(), 0, ZMQ_POLLIN, 0}, {b.handle(), 0, ZMQ_POLLIN, 0}};
+  try {
+    zmq::poll(items, 2, timeout);
+  } catch (const zmq::error_t& e) {
+    if (e.num() == EINTR) return 0;
+    throw;
+  }
+  return (items[0].revents & ZMQ_POLLIN ? 1 : 0) | (items[1].revents & ZMQ_POLLIN ? 2 : 0);
+}
+
+Router::Router(zmq::context_t& ctx, const std::string& endpoint, const Options& opt)
+    : sock_(ctx, zmq::socket_type::router) {
+  common_options(sock_, opt);
+  sock_.set(zmq::sockopt::router_mandatory, 1);
+  monitor_ = std::make_unique<DisconnectMonitor>(ctx, sock_, "router");
+  try {
+    sock_.bind(endpoint);
+  } catch (const zmq::error_t& e) {
+    throw TransportError("cannot bind the coupler on '" + endpoint + "': " + e.what() +
+                         " (use a free port, or tcp://127.0.0.1:* for any free port)");
+  }
+  endpoint_ = sock_.get(zmq::sockopt::last_endpoint);
+}
+
+Router::~Router() { close(0); }
+
+void Router::close(int linger_ms) {
+  if (!sock_) return;
+  sock_.set(zmq::sockopt::linger, linger_ms);
+  monitor_.reset();
+  sock_.close();
+}
+
+WaitResult Router::wait(std::chrono::milliseconds timeout) {
+  WaitResult r;
+  int ready = poll2(sock_, monitor_->socket(), timeout);
+  if (ready & 2) r.disconnected = monitor_->poll_disconnected();
+  if (ready & 1) {
+    zmq::message_t id, body;
+    if (!sock_.recv(id, zmq::recv_flags::dontwait)) return r;
+    std::string peer(static_cast<const char*>(id.data()), id.size());
+    if (!id.more()) return r;  // malformed multipart: ignore
+    (void)sock_.recv(body, zmq::recv_flags::none);
+    while (body.more()) {  // extra frames are not part of the protocol: drop them, keep the first
+      zmq::message_t extra;
+      (void)sock_.recv(extra, zmq::recv_flags::none);
+      if (!extra.more()) break;
+    }
+    r.message = Incoming{std::move(peer), Frame(std::move(body))};
+  }
+  return r;
+}
+
+bool Router::send(const std::string& peer, zmq::message_t&& msg) {
+  try {
+    zmq::message_t id(peer.data(), peer.size());
+    if (!sock_.send(id, zmq::send_flags::sndmore)) return false;
+    return bool(sock_.send(msg, zmq::send_flags::none));
+  } catch (const zmq::error_t& e) {
+    if (e.num() == EHOSTUNREACH) return false;
+    throw TransportError("send to '" + peer + "' failed: " + e.what());
+  }
+}
+
+Dealer::Dealer(zmq::context_t& ctx, const std::string& endpoint, const std::string& identity, const Options& opt)
+    : sock_(ctx, zmq::socket_type::dealer), endpoint_(endpoint) {
+  common_options(sock_, opt);
+  sock_.set(zmq::sockopt::routing_id, identity);
+  monitor_ = std::make_unique<DisconnectMonitor>(ctx, sock_, "dealer");
+  try {
+    sock_.connect(endpoint);
+  } catch (const zmq::error_t& e) {
+    throw TransportError("cannot connect to the coupler at '" + endpoint + "': " + e.what());
+  }
+}
+
+Dealer::~Dealer() { close(0); }
+
+void Dealer::close(int linger_ms) {
+  if (!sock_) return;
+  sock_.set(zmq::sockopt::linger, linger_ms);
+  monitor_.reset();
+  sock_.close();
+}
+
+WaitResult Dealer::wait(std::chrono::milliseconds timeout) {
+  WaitResult r;
+  int ready = poll2(sock_, monitor_->socket(), timeout);
+  if (ready & 2) r.disconnected = monitor_->poll_disconnected();
+  if (ready & 1) {
+    zmq::message_t body;
+    if (!sock_.recv(body, zmq::recv_flags::dontwait)) return r;
+    while (body.more()) {
+      zmq::message_t extra;
+      (void)sock_.recv(extra, zmq::recv_flags::none);
+      if (!extra.more()) break;
+    }
+    r.message = Incoming{"coupler", Frame(std::move(body))};
+  }
+  return r;
+}
+
+void Dealer::send(zmq::message_t&& msg) {
+  try {
+    if (!sock_.send(msg, zmq::send_flags::none))
+      throw TransportError("send to the coupler at '" + endpoint_ + "' timed out (coupler not reading)");
+  } catch (const zmq::error_t& e) {
+    throw TransportError("send to the coupler at '" + endpoint_ + "' failed: " + e.what());
+  }
+}
+
+}  // namespace fsi::transport
