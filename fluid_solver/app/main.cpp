@@ -1,0 +1,44 @@
+// fsi-fluid: the fluid participant. Standalone when the scene has no [coupling] (docs/conventions.md).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "ibm/factory.hpp"
+#include "fsi/fluid/run.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"fsi-fluid: incompressible Navier–Stokes (staggered grid, RK3, FFTW projection) with immersed bodies"};
+  std::string scene_path, out_dir = "out", endpoint, name = "fluid";
+  bool check = false;
+  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
+  app.add_option("--out", out_dir, "output directory");
+  app.add_option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
+  app.add_option("--name", name, "participant name (file prefix of the outputs)");
+  app.add_flag("--check", check, "validate the [fluid] section and exit");
+  CLI11_PARSE(app, argc, argv);
+
+  namespace fl = fsi::fluid;
+  std::unique_ptr<fl::FluidRun> run;
+  try {
+    const auto scene = fsi::scene::Scene::load(scene_path);
+    const auto root = scene.root();
+    if (!endpoint.empty() || root.has("coupling"))
+      root.fail("coupling", "coupled fluid runs are not available in this build of fsi-fluid (standalone only); "
+                            "remove [coupling] to run the fluid alone");
+    const auto fluid = root.sub("fluid");
+    auto setup = fl::read_fluid_scene(fluid);
+    run = std::make_unique<fl::FluidRun>(std::move(setup), name);
+    run->set_forcing(fl::ibm::make_from_scene(fluid, run->solver().grid()));
+    if (check) return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s\n", e.what());
+    if (!check) {
+      fsi::io::PartSummary s;
+      std::filesystem::create_directories(out_dir);
+      s.write(out_dir, name, "failed", e.what(), 0.0);
+    }
+    return fsi::scene::exit_code_bad_scene;
+  }
+  return run->run(out_dir);
+}

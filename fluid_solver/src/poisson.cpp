@@ -1,0 +1,263 @@
+// Direct FFT/tridiagonal Poisson solver; see poisson.hpp for the method and the eigenvalues.
+#include "fsi/fluid/poisson.hpp"
+
+#include <fftw3.h>
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace fsi::fluid {
+
+namespace {
+
+struct PairKinds {
+  fftw_r2r_kind forward, backward;
+  double norm;  // the forward+backward transform multiplies by this
+};
+
+// The transform that diagonalises the cell-centred second difference for a boundary pair.
+PairKinds kinds_for(PoissonBc lo, PoissonBc hi, int n) {
+  using B = PoissonBc;
+  if (lo == B::periodic) return {FFTW_R2HC, FFTW_HC2R, double(n)};
+  if (lo == B::neumann && hi == B::neumann) return {FFTW_REDFT10, FFTW_REDFT01, 2.0 * n};
+  if (lo == B::dirichlet && hi == B::dirichlet) return {FFTW_RODFT10, FFTW_RODFT01, 2.0 * n};
+  if (lo == B::neumann) return {FFTW_REDFT11, FFTW_REDFT11, 2.0 * n};  // N at start, D at end
+  return {FFTW_RODFT11, FFTW_RODFT11, 2.0 * n};                         // D at start, N at end
+}
+
+// Eigenvalues of the 1D second difference (spacing h) in the basis of kinds_for(lo, hi, n).
+std::vector<double> eigenvalues(PoissonBc lo, PoissonBc hi, int n, double h) {
+  using B = PoissonBc;
+  const double pi = std::numbers::pi;
+  std::vector<double> lam(n);
+  for (int m = 0; m < n; ++m) {
+    double theta;  // λ = −(2/h)² sin²θ
+    if (lo == B::periodic) {
+      const int k = m <= n / 2 ? m : n - m;  // halfcomplex: r_k at m = k, i_k at m = n − k
+      theta = pi * k / n;
+    } else if (lo == B::neumann && hi == B::neumann) {
+      theta = pi * m / (2.0 * n);
+    } else if (lo == B::dirichlet && hi == B::dirichlet) {
+      theta = pi * (m + 1) / (2.0 * n);
+    } else {
+      theta = pi * (2 * m + 1) / (4.0 * n);
+    }
+    const double s = std::sin(theta);
+    lam[m] = -4.0 * s * s / (h * h);
+  }
+  return lam;
+}
+
+double ghost_sign(PoissonBc b) { return b == PoissonBc::dirichlet ? -1.0 : 1.0; }
+
+}  // namespace
+
+struct PoissonSolver::Plans {
+  std::vector<fftw_plan> x_fwd, x_bwd, y_fwd, y_bwd;
+  std::vector<std::pair<int, int>> rows, cols;  // per thread block
+  ~Plans() {
+    for (auto* v : {&x_fwd, &x_bwd, &y_fwd, &y_bwd})
+      for (auto p : *v) fftw_destroy_plan(p);
+  }
+};
+
+static std::vector<std::pair<int, int>> blocks(int n, int parts) {
+  std::vector<std::pair<int, int>> b;
+  for (int t = 0; t < parts; ++t) b.emplace_back(int(long(n) * t / parts), int(long(n) * (t + 1) / parts));
+  return b;
+}
+
+PoissonSolver::PoissonSolver(const Grid& grid, PoissonBcs bcs, bool measure, int threads)
+    : g_(grid), bcs_(bcs), threads_(threads > 0 ? threads : omp_get_max_threads()) {
+  if (g_.nx < 2 || g_.ny < 2) throw std::invalid_argument("Poisson solver needs at least 2×2 cells");
+  if ((bcs_.west == PoissonBc::periodic) != (bcs_.east == PoissonBc::periodic) ||
+      (bcs_.south == PoissonBc::periodic) != (bcs_.north == PoissonBc::periodic))
+    throw std::invalid_argument("Poisson solver: a periodic side needs a periodic opposite side");
+  threads_ = std::max(1, std::min({threads_, g_.nx, g_.ny}));
+  transform_y_ = bcs_.south == PoissonBc::periodic;
+  const bool any_dirichlet = bcs_.west == PoissonBc::dirichlet || bcs_.east == PoissonBc::dirichlet ||
+                             bcs_.south == PoissonBc::dirichlet || bcs_.north == PoissonBc::dirichlet;
+  singular_ = !any_dirichlet;
+  work_.assign(std::size_t(g_.nx) * g_.ny, 0.0);
+  build_eigenvalues();
+  if (!transform_y_) factorise_tridiagonal();
+
+  const unsigned flags = (measure ? FFTW_MEASURE : FFTW_ESTIMATE) | FFTW_DESTROY_INPUT;
+  plans_ = std::make_unique<Plans>();
+  const PairKinds kx = kinds_for(bcs_.west, bcs_.east, g_.nx);
+  const PairKinds ky = kinds_for(bcs_.south, bcs_.north, g_.ny);
+  scale_ = 1.0 / (kx.norm * (transform_y_ ? ky.norm : 1.0));
+  plans_->rows = blocks(g_.ny, threads_);
+  plans_->cols = blocks(g_.nx, threads_);
+  const int nx = g_.nx, ny = g_.ny;
+  for (int t = 0; t < threads_; ++t) {
+    auto [r0, r1] = plans_->rows[t];
+    double* a = work_.data() + std::size_t(r0) * nx;
+    plans_->x_fwd.push_back(fftw_plan_many_r2r(1, &nx, r1 - r0, a, nullptr, 1, nx, a, nullptr, 1, nx, &kx.forward, flags));
+    plans_->x_bwd.push_back(fftw_plan_many_r2r(1, &nx, r1 - r0, a, nullptr, 1, nx, a, nullptr, 1, nx, &kx.backward, flags));
+    if (transform_y_) {
+      auto [c0, c1] = plans_->cols[t];
+      double* c = work_.data() + c0;
+      plans_->y_fwd.push_back(fftw_plan_many_r2r(1, &ny, c1 - c0, c, nullptr, nx, 1, c, nullptr, nx, 1, &ky.forward, flags));
+      plans_->y_bwd.push_back(fftw_plan_many_r2r(1, &ny, c1 - c0, c, nullptr, nx, 1, c, nullptr, nx, 1, &ky.backward, flags));
+    }
+  }
+  for (auto* v : {&plans_->x_fwd, &plans_->x_bwd, &plans_->y_fwd, &plans_->y_bwd})
+    for (auto p : *v)
+      if (!p) throw std::runtime_error("FFTW could not create a plan for the Poisson solver");
+  std::fill(work_.begin(), work_.end(), 0.0);
+}
+
+PoissonSolver::~PoissonSolver() = default;
+
+void PoissonSolver::build_eigenvalues() {
+  lam_x_ = eigenvalues(bcs_.west, bcs_.east, g_.nx, g_.dx);
+  lam_y_ = eigenvalues(bcs_.south, bcs_.north, g_.ny, g_.dy);
+}
+
+// Thomas factors of  φ_{j−1}/Δy² + (λ_k − 2/Δy²) φ_j + φ_{j+1}/Δy² = f̂_{kj}  per x mode k, with the
+// boundary rows from the ghost rule φ_ghost = ±φ_inner; the singular mode's first row pins φ = 0.
+void PoissonSolver::factorise_tridiagonal() {
+  const int nx = g_.nx, ny = g_.ny;
+  const double a = 1.0 / (g_.dy * g_.dy);
+  cp_.assign(std::size_t(nx) * ny, 0.0);
+  inv_den_.assign(std::size_t(nx) * ny, 0.0);
+  for (int k = 0; k < nx; ++k) {
+    const bool pin = singular_ && lam_x_[k] == 0.0;
+    double cp_prev = 0;
+    for (int j = 0; j < ny; ++j) {
+      double b = lam_x_[k] - 2 * a;
+      if (j == 0) b += ghost_sign(bcs_.south) * a;
+      if (j == ny - 1) b += ghost_sign(bcs_.north) * a;
+      double lower = j > 0 ? a : 0.0, upper = j < ny - 1 ? a : 0.0;
+      if (pin && j == 0) b = 1.0, upper = 0.0;
+      if (pin && j == 1) lower = 0.0;  // φ_0 = 0 is known: drop it from row 1
+      const double den = b - lower * cp_prev;
+      cp_[std::size_t(j) * nx + k] = upper / den;
+      inv_den_[std::size_t(j) * nx + k] = 1.0 / den;
+      cp_prev = upper / den;
+    }
+  }
+}
+
+void PoissonSolver::forward_transforms() {
+  auto& P = *plans_;
+#pragma omp parallel num_threads(threads_) if (threads_ > 1)
+  {
+    const int t = omp_get_thread_num();
+    fftw_execute(P.x_fwd[t]);
+#pragma omp barrier
+    if (transform_y_) fftw_execute(P.y_fwd[t]);
+  }
+}
+
+void PoissonSolver::backward_transforms() {
+  auto& P = *plans_;
+#pragma omp parallel num_threads(threads_) if (threads_ > 1)
+  {
+    const int t = omp_get_thread_num();
+    if (transform_y_) fftw_execute(P.y_bwd[t]);
+#pragma omp barrier
+    fftw_execute(P.x_bwd[t]);
+  }
+}
+
+void PoissonSolver::solve_modes() {
+  const int nx = g_.nx, ny = g_.ny;
+  double* w = work_.data();
+  if (transform_y_) {
+#pragma omp parallel for num_threads(threads_) if (threads_ > 1)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nx; ++k) {
+        const double lam = lam_x_[k] + lam_y_[j];
+        w[std::size_t(j) * nx + k] = lam == 0.0 ? 0.0 : w[std::size_t(j) * nx + k] / lam;  // pin the mean
+      }
+    return;
+  }
+  const double a = 1.0 / (g_.dy * g_.dy);
+  const double* cp = cp_.data();
+  const double* inv = inv_den_.data();
+  // Pinned singular mode: its row 0 has right-hand side 0.
+  if (singular_)
+    for (int k = 0; k < nx; ++k)
+      if (lam_x_[k] == 0.0) w[k] = 0.0;
+#pragma omp parallel num_threads(threads_) if (threads_ > 1)
+  {
+    const auto [k0, k1] = plans_->cols[omp_get_thread_num()];
+    for (int k = k0; k < k1; ++k) w[k] *= inv[k];
+    for (int j = 1; j < ny; ++j) {
+      double* row = w + std::size_t(j) * nx;
+      const double* prev = row - nx;
+      const double* iv = inv + std::size_t(j) * nx;
+#pragma omp simd
+      for (int k = k0; k < k1; ++k) row[k] = (row[k] - a * prev[k]) * iv[k];
+    }
+    for (int j = ny - 2; j >= 0; --j) {
+      double* row = w + std::size_t(j) * nx;
+      const double* next = row + nx;
+      const double* c = cp + std::size_t(j) * nx;
+#pragma omp simd
+      for (int k = k0; k < k1; ++k) row[k] -= c[k] * next[k];
+    }
+  }
+  // The singular mode with its pinned row: the lower coefficient of row 1 was dropped in the
+  // factorisation, so the forward sweep above must not use row 0 there: row 0 is 0, so it did not.
+}
+
+void PoissonSolver::solve(const Field& f, Field& phi) {
+  const int nx = g_.nx, ny = g_.ny;
+  double* w = work_.data();
+  double sum = 0;
+#pragma omp parallel for reduction(+ : sum) num_threads(threads_) if (threads_ > 1)
+  for (int j = 0; j < ny; ++j) {
+    const double* src = &f.data[g_.idx(0, j)];
+    double* dst = w + std::size_t(j) * nx;
+    for (int i = 0; i < nx; ++i) {
+      dst[i] = src[i];
+      sum += src[i];
+    }
+  }
+  removed_mean_ = 0;
+  if (singular_) {
+    // The compatibility condition Σf = 0 (Neumann/periodic everywhere): remove what violates it.
+    removed_mean_ = sum / (double(nx) * ny);
+    for (auto& x : work_) x -= removed_mean_;
+  }
+  forward_transforms();
+  solve_modes();
+  backward_transforms();
+  const double s = scale_;
+#pragma omp parallel for num_threads(threads_) if (threads_ > 1)
+  for (int j = 0; j < ny; ++j) {
+    const double* src = w + std::size_t(j) * nx;
+    double* dst = &phi.data[g_.idx(0, j)];
+    for (int i = 0; i < nx; ++i) dst[i] = s * src[i];
+  }
+  fill_ghosts(phi);
+}
+
+void PoissonSolver::fill_ghosts(Field& phi) const {
+  const int nx = g_.nx, ny = g_.ny;
+  for (int i = 0; i < nx; ++i) {
+    phi(i, -1) = bcs_.south == PoissonBc::periodic ? phi(i, ny - 1) : ghost_sign(bcs_.south) * phi(i, 0);
+    phi(i, ny) = bcs_.north == PoissonBc::periodic ? phi(i, 0) : ghost_sign(bcs_.north) * phi(i, ny - 1);
+  }
+  for (int j = -1; j <= ny; ++j) {
+    phi(-1, j) = bcs_.west == PoissonBc::periodic ? phi(nx - 1, j) : ghost_sign(bcs_.west) * phi(0, j);
+    phi(nx, j) = bcs_.east == PoissonBc::periodic ? phi(0, j) : ghost_sign(bcs_.east) * phi(nx - 1, j);
+  }
+}
+
+void PoissonSolver::apply(Field& phi, Field& out) const {
+  fill_ghosts(phi);
+  const double ax = 1.0 / (g_.dx * g_.dx), ay = 1.0 / (g_.dy * g_.dy);
+  for (int j = 0; j < g_.ny; ++j)
+    for (int i = 0; i < g_.nx; ++i)
+      out(i, j) = ax * (phi(i + 1, j) - 2 * phi(i, j) + phi(i - 1, j)) + ay * (phi(i, j + 1) - 2 * phi(i, j) + phi(i, j - 1));
+}
+
+}  // namespace fsi::fluid

@@ -1,0 +1,473 @@
+// FluidRun: the scene-driven time loop of the fluid participant (run.hpp).
+#include "fsi/fluid/run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include "fsi/fluid/analytic.hpp"
+#include "fsi/fluid/operators.hpp"
+
+namespace fsi::fluid {
+
+namespace fs = std::filesystem;
+
+// ---- scene ----------------------------------------------------------------------------------------
+
+namespace {
+
+std::string fmt(double x) {
+  std::ostringstream s;
+  s.precision(6);
+  s << x;
+  return s.str();
+}
+
+// A two-column CSV (s, speed); lines that do not start with a number (headers, comments) are skipped.
+void read_profile_csv(const scene::Table& t, const std::string& key, const fs::path& path, BoundaryCondition& bc) {
+  std::ifstream in(path);
+  if (!in) t.fail(key, "cannot read the inflow table '" + path.string() + "' (paths are relative to the scene file)");
+  std::string line;
+  while (std::getline(in, line)) {
+    for (char& c : line)
+      if (c == ',' || c == ';' || c == '\t') c = ' ';
+    std::istringstream ls(line);
+    double s, u;
+    if (ls >> s >> u) {
+      bc.table_s.push_back(s);
+      bc.table_speed.push_back(u);
+    }
+  }
+  if (bc.table_s.size() < 2) t.fail(key, "the inflow table '" + path.string() + "' needs at least two rows 's, speed'");
+}
+
+BoundaryCondition read_bc(const scene::Table& t, double side_length) {
+  BoundaryCondition bc;
+  const std::string kind = t.string("kind", {"wall", "free_slip", "symmetry", "inflow", "outflow", "periodic"});
+  if (kind == "wall") {
+    bc.kind = BcKind::wall;
+    bc.wall_speed = t.number_or("speed", 0.0);
+  } else if (kind == "free_slip" || kind == "symmetry") {
+    bc.kind = BcKind::free_slip;
+  } else if (kind == "periodic") {
+    bc.kind = BcKind::periodic;
+  } else if (kind == "inflow") {
+    bc.kind = BcKind::inflow;
+    const std::string prof = t.string_or("profile", "uniform", {"uniform", "parabolic", "table"});
+    if (prof == "uniform") {
+      bc.profile = InflowProfile::uniform;
+      bc.speed = t.number("speed");
+    } else if (prof == "parabolic") {
+      bc.profile = InflowProfile::parabolic;
+      bc.speed = t.number("u_max", scene::Range::positive());
+      const auto z = t.numbers_opt("zero_points", 2);
+      bc.s0 = z ? (*z)[0] : 0.0;
+      bc.s1 = z ? (*z)[1] : side_length;
+      if (!(bc.s1 > bc.s0)) t.fail("zero_points", "the two zero points must increase, e.g. [0.0, " + fmt(side_length) + "]");
+    } else {
+      bc.profile = InflowProfile::table;
+      const std::string file = t.string("file");
+      read_profile_csv(t, "file", fs::path(t.file()).parent_path() / file, bc);
+      for (std::size_t k = 1; k < bc.table_s.size(); ++k)
+        if (!(bc.table_s[k] > bc.table_s[k - 1])) t.fail("file", "the inflow table's coordinates must increase strictly");
+    }
+  } else {
+    bc.kind = BcKind::outflow;
+    const std::string type = t.string_or("type", "zero_gradient", {"zero_gradient", "convective"});
+    bc.outflow = type == "convective" ? OutflowKind::convective : OutflowKind::zero_gradient;
+    if (bc.outflow == OutflowKind::convective) bc.convective_speed = t.number_or("convective_speed", 0.0, scene::Range::non_negative());
+  }
+  t.finish();
+  return bc;
+}
+
+}  // namespace
+
+FluidSetup read_fluid_scene(const scene::Table& fluid) {
+  FluidSetup s;
+  auto& f = s.flow;
+  f.re = fluid.number("re", scene::Range::positive());
+  {
+    const auto d = fluid.sub("domain");
+    f.lx = d.number("lx", scene::Range::positive());
+    f.ly = d.number("ly", scene::Range::positive());
+    f.nx = int(d.integer("nx", scene::Range::between(2, 1 << 16)));
+    f.ny = int(d.integer("ny", scene::Range::between(2, 1 << 16)));
+    d.finish();
+  }
+  {
+    const auto b = fluid.sub("bc");
+    f.bc[Side::west] = read_bc(b.sub("west"), f.ly);
+    f.bc[Side::east] = read_bc(b.sub("east"), f.ly);
+    f.bc[Side::south] = read_bc(b.sub("south"), f.lx);
+    f.bc[Side::north] = read_bc(b.sub("north"), f.lx);
+    b.finish();
+    try {
+      f.validate();
+    } catch (const std::invalid_argument& e) {
+      fluid.fail("bc", e.what());
+    }
+  }
+  {
+    const auto t = fluid.sub("time");
+    const bool has_dt = t.has("dt"), has_cfl = t.has("cfl");
+    if (has_dt == has_cfl) t.fail(has_dt ? "cfl" : "dt", "give exactly one of dt (fixed step) or cfl (adaptive, e.g. 0.5)");
+    if (has_dt) s.time.dt = t.number("dt", scene::Range::positive());
+    if (has_cfl) s.time.cfl = t.number("cfl", {0.0, 1.0, true, false});
+    s.time.max_steps = t.integer_or("steps", -1, scene::Range::at_least(-1));
+    s.time.end_time = t.number_or("end_time", 0.0, scene::Range::non_negative());
+    if (s.time.end_time == 0 && s.time.max_steps < 0) t.fail("end_time", "give end_time (and/or steps)");
+    if (s.time.end_time == 0 && has_cfl) t.fail("end_time", "an adaptive step (cfl) needs end_time");
+    if (s.time.end_time == 0) s.time.end_time = s.time.dt * double(s.time.max_steps);
+    s.time.force_dt = t.boolean_or("force_dt", false);
+    t.finish();
+  }
+  if (auto o = fluid.sub_opt("output")) {
+    s.output.interval = o->number_or("interval", 0.0, scene::Range::non_negative());
+    s.output.vtk = o->boolean_or("vtk", true);
+    s.output.monitor_every = o->integer_or("monitor_every", 1, scene::Range::at_least(1));
+    o->finish();
+  }
+  if (auto i = fluid.sub_opt("initial")) {
+    s.initial.kind = i->string_or("kind", "rest", {"rest", "uniform", "taylor_green", "manufactured"});
+    if (s.initial.kind == "uniform") {
+      s.initial.u0 = i->number_or("u", 0.0);
+      s.initial.v0 = i->number_or("v", 0.0);
+    }
+    i->finish();
+  }
+  if (auto c = fluid.sub_opt("check")) {
+    s.check.kind = c->string("kind", {"poiseuille", "taylor_green", "cavity_ghia", "manufactured"});
+    if (s.check.kind == "poiseuille") {
+      s.check.x = c->number("x");
+      if (!(s.check.x > 0 && s.check.x < f.lx)) c->fail("x", "the profile position must lie inside the domain (0, " + fmt(f.lx) + ")");
+      if (f.bc[Side::west].kind != BcKind::inflow) c->fail("kind", "the poiseuille check needs an inflow on the west side");
+    }
+    c->finish();
+  }
+  if (auto n = fluid.sub_opt("numerics")) {
+    f.wall_ghost = n->string_or("wall_ghost", "quadratic", {"quadratic", "linear"}) == "linear" ? WallGhost::linear : WallGhost::quadratic;
+    f.fftw_measure = n->string_or("fftw", "estimate", {"estimate", "measure"}) == "measure";
+    f.threads = int(n->integer_or("threads", 0, scene::Range::between(0, 1024)));
+    n->finish();
+  }
+  if (auto r = fluid.sub_opt("reference")) {
+    s.reference.given = true;
+    s.reference.length_m = r->number("length_m", scene::Range::positive());
+    s.reference.velocity_m_s = r->number("velocity_m_s", scene::Range::positive());
+    s.reference.density_kg_m3 = r->number("density_kg_m3", scene::Range::positive());
+    r->finish();
+  }
+  for (const auto& m : fluid.tables("monitor")) {
+    Monitor mon;
+    mon.name = m.string("name");
+    mon.field = m.string("field", {"u", "v", "p", "vorticity"});
+    mon.x = m.number("x", scene::Range::between(0, f.lx));
+    mon.y = m.number("y", scene::Range::between(0, f.ly));
+    for (const auto& other : s.monitors)
+      if (other.name == mon.name) m.fail("name", "monitor name '" + mon.name + "' is used twice");
+    m.finish();
+    s.monitors.push_back(mon);
+  }
+  fluid.finish({"body"});  // [[fluid.body]] belongs to the IBM factory
+  return s;
+}
+
+// ---- the run ------------------------------------------------------------------------------------
+
+FluidRun::FluidRun(FluidSetup setup, std::string name) : setup_(std::move(setup)), name_(std::move(name)) {
+  solver_ = std::make_unique<FlowSolver>(setup_.flow);
+  FlowSolver& S = *solver_;
+  const Grid& g = S.grid();
+  const auto& ic = setup_.initial;
+  const double re = setup_.flow.re;
+  bool project = true;
+  for (int j = -1; j <= g.ny; ++j)
+    for (int i = -1; i <= g.nx; ++i) {
+      double u = 0, v = 0, p = 0;
+      const double xu = g.xf(i), yu = g.yc(j), xv = g.xc(i), yv = g.yf(j), xp = g.xc(i), yp = g.yc(j);
+      if (ic.kind == "uniform") {
+        u = ic.u0, v = ic.v0;
+      } else if (ic.kind == "taylor_green") {
+        u = analytic::tg_u(xu, yu, 0, re), v = analytic::tg_v(xv, yv, 0, re), p = analytic::tg_p(xp, yp, 0, re);
+      } else if (ic.kind == "manufactured") {
+        const analytic::Manufactured m{re};
+        u = m.u(xu, yu, 0), v = m.v(xv, yv, 0), p = m.p(xp, yp, 0);
+      }
+      S.u()(i, j) = u, S.v()(i, j) = v, S.p()(i, j) = p;
+    }
+  if (ic.kind == "manufactured") {
+    // The manufactured solution's body force (analytic.hpp), sampled at the faces.
+    S.set_body_force([re, &g](double t, Field& fu, Field& fv) {
+      const analytic::Manufactured m{re};
+      for (int j = 0; j < g.ny; ++j)
+        for (int i = 0; i < g.nx; ++i) {
+          fu(i, j) += m.force(g.xf(i), g.yc(j), t)[0];
+          fv(i, j) += m.force(g.xc(i), g.yf(j), t)[1];
+        }
+    });
+  }
+  S.initialize(project);
+  const auto& T = setup_.time;
+  if (T.dt > 0 && !T.force_dt) {
+    const double lim = S.stable_dt();
+    if (T.dt > lim)
+      throw InputError("fluid.time.dt = " + fmt(T.dt) + " exceeds the stability limit " + fmt(lim) +
+                       " of the explicit RK3 step (convective " + fmt(S.convective_dt_limit()) + ", viscous " +
+                       fmt(S.viscous_dt_limit()) + "); lower dt to at most " + fmt(lim) +
+                       ", use cfl = 0.5 for an adaptive step, or set force_dt = true");
+  }
+}
+
+FluidRun::~FluidRun() = default;
+
+void FluidRun::set_forcing(std::unique_ptr<ImmersedForcing> forcing) {
+  forcing_ = std::move(forcing);
+  solver_->set_forcing(forcing_.get());
+}
+
+double FluidRun::next_dt() const {
+  const auto& T = setup_.time;
+  const double dt = T.dt > 0 ? T.dt : T.cfl * solver_->stable_dt();
+  return dt;
+}
+
+void FluidRun::begin(const fs::path& out_dir) {
+  out_ = out_dir;
+  fs::create_directories(out_);
+  if (setup_.output.vtk) pvd_ = io::PvdSeries(out_, name_);
+  if (!setup_.monitors.empty()) {
+    std::vector<std::string> cols{"t", "step"};
+    for (const auto& m : setup_.monitors) cols.push_back(m.name);
+    csv_ = io::CsvWriter(out_ / (name_ + "_monitors.csv"), cols);
+  }
+  progress_ = std::make_unique<io::Progress>(name_ + ": ", setup_.time.end_time);
+  write_frame();
+  write_monitors();
+  next_output_t_ = solver_->time() + setup_.output.interval;
+  begun_ = true;
+}
+
+double FluidRun::sample(const std::string& field, double x, double y) const {
+  const FlowSolver& S = *solver_;
+  const Grid& g = S.grid();
+  // Bilinear interpolation on the field's own staggered lattice (ghosts included).
+  auto bilinear = [&](auto value, double ox, double oy, int imax, int jmax) {
+    const double fx = x / g.dx - ox, fy = y / g.dy - oy;
+    const int i = std::clamp(int(std::floor(fx)), -1, imax - 1), j = std::clamp(int(std::floor(fy)), -1, jmax - 1);
+    const double wx = fx - i, wy = fy - j;
+    return (1 - wx) * (1 - wy) * value(i, j) + wx * (1 - wy) * value(i + 1, j) + (1 - wx) * wy * value(i, j + 1) +
+           wx * wy * value(i + 1, j + 1);
+  };
+  if (field == "u") return bilinear([&](int i, int j) { return S.u()(i, j); }, 1.0, 0.5, g.nx, g.ny);
+  if (field == "v") return bilinear([&](int i, int j) { return S.v()(i, j); }, 0.5, 1.0, g.nx, g.ny);
+  if (field == "p") return bilinear([&](int i, int j) { return S.p()(i, j); }, 0.5, 0.5, g.nx, g.ny);
+  // vorticity at node (I, J) = (IΔx, JΔy), I = 0..nx
+  auto omega = [&](int I, int J) {
+    I = std::clamp(I, 0, g.nx), J = std::clamp(J, 0, g.ny);
+    return (S.v()(I, J - 1) - S.v()(I - 1, J - 1)) / g.dx - (S.u()(I - 1, J) - S.u()(I - 1, J - 1)) / g.dy;
+  };
+  return bilinear(omega, 0.0, 0.0, g.nx, g.ny);
+}
+
+void FluidRun::write_monitors() {
+  if (!csv_.is_open()) return;
+  std::vector<double> row{solver_->time(), double(solver_->steps())};
+  for (const auto& m : setup_.monitors) row.push_back(sample(m.field, m.x, m.y));
+  csv_.row(row);
+}
+
+void FluidRun::write_frame() {
+  const FlowSolver& S = *solver_;
+  if (forcing_) forcing_->write_output(out_.string(), pvd_.frames(), S.view(last_dt_));
+  last_frame_t_ = S.time();
+  if (!pvd_.enabled()) return;
+  const Grid& g = S.grid();
+  std::vector<double> xn(g.nx + 1), yn(g.ny + 1);
+  for (int i = 0; i <= g.nx; ++i) xn[i] = i * g.dx;
+  for (int j = 0; j <= g.ny; ++j) yn[j] = j * g.dy;
+  const std::size_t cells = std::size_t(g.nx) * g.ny;
+  std::vector<double> vel(3 * cells), p(cells), div(cells), om(std::size_t(g.nx + 1) * (g.ny + 1));
+  Field d(g);
+  divergence(S.u(), S.v(), 1.0, d);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      const std::size_t c = std::size_t(j) * g.nx + i;
+      vel[3 * c] = 0.5 * (S.u()(i - 1, j) + S.u()(i, j));
+      vel[3 * c + 1] = 0.5 * (S.v()(i, j - 1) + S.v()(i, j));
+      vel[3 * c + 2] = 0;
+      p[c] = S.p()(i, j);
+      div[c] = d(i, j);
+    }
+  vorticity_nodes(S.u(), S.v(), om.data());
+  const auto path = pvd_.next_frame(".vtr");
+  io::write_vtr(path, xn, yn, {{"vorticity", 1, om}},
+                {{"velocity", 3, vel}, {"p", 1, p}, {"divergence", 1, div}}, S.time());
+  pvd_.add(path, S.time());
+}
+
+// Where the CFL number is largest (for the blow-up message).
+static std::string fastest_cell(const FlowSolver& S) {
+  const Grid& g = S.grid();
+  double best = -1;
+  int bi = 0, bj = 0;
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      const double r = std::abs(S.u()(i, j)) / g.dx + std::abs(S.v()(i, j)) / g.dy;
+      if (r > best) best = r, bi = i, bj = j;
+    }
+  return "cell (i, j) = (" + std::to_string(bi) + ", " + std::to_string(bj) + "), x = " + fmt(g.xc(bi)) +
+         ", y = " + fmt(g.yc(bj)) + ", |u| = " + fmt(std::abs(S.u()(bi, bj))) + ", |v| = " + fmt(std::abs(S.v()(bi, bj)));
+}
+
+void FluidRun::advance(double dt) {
+  FlowSolver& S = *solver_;
+  const auto t0 = std::chrono::steady_clock::now();
+  S.step(dt);
+  step_wall_s_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  last_dt_ = dt;
+  S.check_finite();
+  if (!setup_.time.force_dt) {
+    const double lim = S.stable_dt();
+    if (dt > 1.5 * lim) {
+      const Grid& g = S.grid();
+      int i = 0, j = 0;
+      (void)g;
+      throw NumericalFailure("CFL blow-up at step " + std::to_string(S.steps()) + ", t = " + fmt(S.time()) + ": dt = " +
+                                 fmt(dt) + " is " + fmt(dt / lim) + " times the stability limit " + fmt(lim) +
+                                 "; fastest velocity at " + fastest_cell(S) + "; lower dt or use cfl",
+                             S.steps(), "u", i, j);
+    }
+  }
+  max_div_ = std::max(max_div_, S.max_divergence());
+  max_div_rel_ = std::max(max_div_rel_, S.max_divergence_relative());
+  if (forcing_) forcing_->end_step(S.view(dt));
+  if (S.steps() % setup_.output.monitor_every == 0) write_monitors();
+  if (setup_.output.interval > 0 && S.time() >= next_output_t_ - 1e-12 * std::max(1.0, std::abs(S.time()))) {
+    write_frame();
+    while (next_output_t_ <= S.time() + 1e-12) next_output_t_ += setup_.output.interval;
+  }
+  if (progress_) progress_->update(S.time(), S.steps());
+}
+
+void FluidRun::run_until(double t_end) {
+  FlowSolver& S = *solver_;
+  const long max_steps = setup_.time.max_steps;
+  const double tol = 1e-12 * std::max(1.0, std::abs(t_end));
+  while (S.time() < t_end - tol && (max_steps < 0 || S.steps() < max_steps)) {
+    double dt = next_dt();
+    if (S.time() + dt > t_end - tol) dt = t_end - S.time();  // land on t_end
+    advance(dt);
+  }
+}
+
+nlohmann::json FluidRun::headline() const {
+  nlohmann::json h = nlohmann::json::object();
+  const FlowSolver& S = *solver_;
+  const Grid& g = S.grid();
+  const double re = setup_.flow.re, t = S.time();
+  const auto& kind = setup_.check.kind;
+  if (kind == "poiseuille") {
+    // Profile at x against the inflow parabola; nondimensional with L0 = channel height, U0 = bulk
+    // velocity (u_max = 1.5): dp/dx = −8 u_max / (Re w²) = −12/Re for w = 1.
+    const auto& W = S.config().bc[Side::west];
+    const double x = setup_.check.x;
+    const int i = std::clamp(int(std::floor(x / g.dx - 1.0)), -1, g.nx - 2);
+    const double w = x / g.dx - 1.0 - i;
+    double err = 0, peak = 0;
+    for (int j = 0; j < g.ny; ++j) {
+      const double un = (1 - w) * S.u()(i, j) + w * S.u()(i + 1, j);
+      const double ue = W.inflow_speed(g.yc(j));
+      err = std::max(err, std::abs(un - ue));
+      peak = std::max(peak, std::abs(ue));
+    }
+    const int ic = std::clamp(int(std::floor(x / g.dx - 0.5)), 0, g.nx - 2);
+    double dpdx = 0;
+    for (int j = 0; j < g.ny; ++j) dpdx += (S.p()(ic + 1, j) - S.p()(ic, j)) / g.dx / g.ny;
+    const double width = W.profile == InflowProfile::parabolic ? W.s1 - W.s0 : g.ly;
+    const double expected = -8.0 * W.speed / (re * width * width);
+    h["profile_error"] = err / peak;
+    h["dpdx"] = dpdx;
+    h["dpdx_expected"] = expected;
+    h["dpdx_error"] = std::abs(dpdx - expected) / std::abs(expected);
+  } else if (kind == "taylor_green" || kind == "manufactured") {
+    double emax = 0, e2 = 0;
+    const analytic::Manufactured m{re};
+    const bool tg = kind == "taylor_green";
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const double ue = tg ? analytic::tg_u(g.xf(i), g.yc(j), t, re) : m.u(g.xf(i), g.yc(j), t);
+        const double ve = tg ? analytic::tg_v(g.xc(i), g.yf(j), t, re) : m.v(g.xc(i), g.yf(j), t);
+        const double eu = S.u()(i, j) - ue, ev = S.v()(i, j) - ve;
+        emax = std::max({emax, std::abs(eu), std::abs(ev)});
+        e2 += eu * eu + ev * ev;
+      }
+    const double scale = tg ? std::exp(-2 * t / re) : std::numbers::pi * std::max(std::abs(std::cos(t)), 1e-300);
+    h["velocity_error"] = emax / scale;
+    h["velocity_error_l2"] = std::sqrt(e2 / (2.0 * g.nx * g.ny)) / scale;
+  } else if (kind == "cavity_ghia") {
+    double eu = 0, ev = 0;
+    for (const auto& q : analytic::ghia_re100_u) eu = std::max(eu, std::abs(sample("u", 0.5 * g.lx, q.s * g.ly) - q.value));
+    for (const auto& q : analytic::ghia_re100_v) ev = std::max(ev, std::abs(sample("v", q.s * g.lx, 0.5 * g.ly) - q.value));
+    h["ghia_u_max_error"] = eu;
+    h["ghia_v_max_error"] = ev;
+  }
+  return h;
+}
+
+void FluidRun::finish(const std::string& status, const std::string& error) {
+  const FlowSolver& S = *solver_;
+  if (begun_ && status == "ok" && last_frame_t_ != S.time()) write_frame();  // failed: keep the last good frame
+  if (progress_) progress_->finish(S.time(), S.steps());
+  io::PartSummary sum;
+  auto& d = sum.data;
+  const Grid& g = S.grid();
+  d["steps"] = S.steps();
+  d["final_time"] = S.time();
+  d["cells"] = long(g.nx) * g.ny;
+  d["re"] = setup_.flow.re;
+  d["max_divergence"] = max_div_;
+  d["max_divergence_relative"] = max_div_rel_;
+  d["last_dt"] = last_dt_;
+  d["step_wall_time_s"] = step_wall_s_;
+  d["ns_per_cell_step"] = S.steps() > 0 ? 1e9 * step_wall_s_ / (double(S.steps()) * g.nx * g.ny) : 0.0;
+  d["units"] = "nondimensional: lengths L0, velocities U0, time L0/U0, pressure rho_f U0^2";
+  if (setup_.reference.given)
+    d["reference"] = {{"length_m", setup_.reference.length_m},
+                      {"velocity_m_s", setup_.reference.velocity_m_s},
+                      {"density_kg_m3", setup_.reference.density_kg_m3},
+                      {"time_s", setup_.reference.time_s()}};
+  nlohmann::json mon = nlohmann::json::object();
+  if (status == "ok")
+    for (const auto& m : setup_.monitors) mon[m.name] = sample(m.field, m.x, m.y);
+  d["monitors"] = mon;
+  auto h = status == "ok" ? headline() : nlohmann::json::object();
+  for (auto& [k, v] : h.items()) d[k] = v;
+  d["headline"] = h;
+  if (forcing_) forcing_->add_summary(d);
+  const double wall = progress_ ? progress_->elapsed_s() : 0.0;
+  if (!out_.empty()) sum.write(out_, name_, status, error, wall);
+}
+
+int FluidRun::run(const fs::path& out_dir) {
+  try {
+    begin(out_dir);
+    run_until(setup_.time.end_time);
+    finish("ok");
+    return 0;
+  } catch (const NumericalFailure& e) {
+    std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", e.what());
+    finish("failed", e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fsi-fluid: error: %s\n", e.what());
+    if (out_.empty()) out_ = out_dir;
+    finish("failed", e.what());
+    return 1;
+  }
+}
+
+}  // namespace fsi::fluid
