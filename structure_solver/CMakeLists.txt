@@ -1,0 +1,25 @@
+# structure_solver/: the bond-based peridynamics library (no messaging, no scene reading),
+# the structure-only run (scene -> model -> output, a library class), and fsi-structure.
+add_library(fsi_structure
+  src/geometry.cpp
+  src/pd_model.cpp
+  src/analytic.cpp)
+target_include_directories(fsi_structure PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(fsi_structure PUBLIC OpenMP::OpenMP_CXX)
+# sqrt in the force loop must vectorise: errno is never read.
+target_compile_options(fsi_structure PRIVATE -fno-math-errno -O3)
+add_library(fsi::structure ALIAS fsi_structure)
+
+# StructureRun: reads [structure] of a scene, runs, writes .vtp/.pvd/CSV/summary.
+add_library(fsi_structure_run
+  src/scene_config.cpp
+  src/structure_run.cpp)
+target_link_libraries(fsi_structure_run PUBLIC fsi::structure fsi::scene fsi::io)
+add_library(fsi::structure_run ALIAS fsi_structure_run)
+
+add_executable(fsi-structure app/main.cpp)
+target_link_libraries(fsi-structure PRIVATE fsi::structure_run fsi::structure fsi::scene fsi::io CLI11::CLI11)
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/beam/CMakeLists.txt)
+  add_subdirectory(beam)
+endif()

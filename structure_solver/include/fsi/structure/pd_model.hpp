@@ -1,0 +1,198 @@
+// Bond-based peridynamics (PMB) on a regular lattice, 1D chain or 2D (plane stress / plane strain).
+// No messaging: the structure participant's adapter, the coupled adapter and the tests drive it.
+//
+// Equations (seed-summary §1, the document's numbering):
+//   stretch          s = (|ξ+η| − |ξ|)/|ξ|                                  (2.5)
+//   PMB bond force   f = c s μ (ξ+η)/|ξ+η|, μ ∈ {0, 1} irreversible       (2.7–2.8)
+//   discrete motion  ρ ü_i = Σ_j f(η, ξ) β_ij ΔV_j + b_i − c_d u̇_i         (2.10), (5.1)
+//   partial volume   β(|ξ|) = 1, (δ + Δx/2 − |ξ|)/Δx, 0                    (2.19)
+//   micromodulus     plane strain 48E/(5π δ³ t), plane stress 9E/(π δ³ t), 1D 2E/(A δ²)   (2.9)
+//
+// Storage. The nodes live on an nx × ny lattice (x fastest; absent sites carry no intact bond).
+// A bond joins site g and site g + offset_k for one of the K half-family offsets (a, b) with b > 0,
+// or b = 0 and a > 0, so each bond is stored exactly once: one byte μ per (offset, site) in a
+// contiguous array per offset. Geometry (|ξ|, β, c) is per offset. The force kernel streams over
+// sites for each offset, which vectorises and touches memory in order.
+//
+// Node ids in this public API are compact (0 … num_nodes()−1, present sites only, ordered by site).
+// Units: SI throughout; force densities in N/m³, displacements in m, velocities in m/s.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "fsi/structure/geometry.hpp"
+
+namespace fsi::structure {
+
+enum class Dimension { chain_1d, plane_stress, plane_strain };
+enum class Integrator { velocity_verlet, rk3_low_storage };
+
+Dimension dimension_from_name(const std::string& name);   // "1d", "plane_stress", "plane_strain"
+Integrator integrator_from_name(const std::string& name); // "verlet", "rk3"
+std::string name_of(Dimension d);
+std::string name_of(Integrator i);
+std::vector<std::string> integrator_names();
+
+struct PdConfig {
+  Dimension dimension = Dimension::plane_stress;
+  Lattice lattice;                 // from lattice_from_shape / lattice_from_points
+  double horizon_factor = 3.0;     // m: δ = m Δx
+  double youngs_modulus_Pa = 0;
+  double density_kg_m3 = 0;
+  double thickness_m = 1.0;        // 2D: node volume ΔV = Δx² t
+  double area_m2 = 1.0;            // 1D: node volume ΔV = A Δx
+  bool fracture = false;           // false: the stretch check is skipped entirely
+  double critical_stretch = 0;     // s0; if 0 and fracture, from fracture_energy_J_m2
+  double fracture_energy_J_m2 = 0; // G0
+  double damping_kg_m3_s = 0;      // c_d of seed eq. 5.1: the term −c_d u̇ in N/m³
+  Integrator integrator = Integrator::velocity_verlet;
+  int threads = 0;                 // OpenMP threads for the force loop; 0: the OpenMP default
+};
+
+// Surface (boundary) nodes: present nodes missing at least one of their 8 lattice neighbours
+// (2 in 1D), with unit outward normals. For a rectangular body `outline` lists the boundary nodes
+// once each, counter-clockwise from the lower-left corner, so markers can be placed along it.
+struct SurfaceNodes {
+  std::vector<int> nodes;
+  std::vector<double> normal_x, normal_y;
+  std::vector<int> outline;  // empty unless the body is a full rectangle
+};
+
+// Everything a rollback needs (implicit coupling restores the state at the start of a window).
+struct PdState {
+  double time_s = 0;
+  long steps = 0;
+  std::vector<double> ux, uy, vx, vy, ax, ay, rhs_prev_u_x, rhs_prev_u_y, rhs_prev_v_x, rhs_prev_v_y;
+  std::vector<std::vector<std::uint8_t>> intact;
+  bool accel_valid = false;
+};
+
+class PdModel {
+ public:
+  explicit PdModel(const PdConfig& config);
+
+  // ---- geometry ------------------------------------------------------------------------------
+  int num_nodes() const { return int(site_of_.size()); }
+  long long num_bonds() const { return bonds_initial_; }   // bonds at start (each counted once)
+  long long num_broken_bonds() const;
+  double dx_m() const { return lat_.dx_m; }
+  double horizon_m() const { return delta_; }
+  double micromodulus() const { return c_; }               // N/m⁶ (2D, per the node volume convention)
+  double critical_stretch() const { return s0_; }
+  double node_volume_m3(int node) const { return dV_; }    // Δx² t (2D) or A Δx (1D)
+  double ref_x(int node) const { return x0_[site_of_[node]]; }
+  double ref_y(int node) const { return y0_[site_of_[node]]; }
+  double poisson_ratio() const;                             // 1/3 plane stress, 1/4 plane strain, 0 in 1D
+  const PdConfig& config() const { return cfg_; }
+  // Nodes whose reference position lies in the box [lo, hi] (inclusive), or in a disk.
+  std::vector<int> nodes_in_box(const double lo[2], const double hi[2]) const;
+  std::vector<int> nodes_in_disk(const double c[2], double r) const;
+  int nearest_node(double x, double y) const;
+  SurfaceNodes surface_nodes() const;
+  std::size_t bytes_held() const;  // memory of the model's arrays
+
+  // ---- boundary conditions and loads ---------------------------------------------------------
+  // Constrain components (x, y) of `nodes`: u(t) = u_start + v (t − t_apply). Clamp: u = 0, v = 0.
+  void clamp(std::span<const int> nodes);
+  void prescribe_displacement(std::span<const int> nodes, bool fix_x, bool fix_y, double ux_m, double uy_m);
+  void prescribe_velocity(std::span<const int> nodes, bool fix_x, bool fix_y, double vx_m_s, double vy_m_s);
+  // External body-force density b_i (N/m³). The coupler sets these on the interface nodes.
+  void set_body_force(int node, double bx_N_m3, double by_N_m3);
+  void set_body_force(std::span<const int> nodes, std::span<const double> bx_N_m3, std::span<const double> by_N_m3);
+  void add_body_force(std::span<const int> nodes, double bx_N_m3, double by_N_m3);
+  void clear_body_force();
+  // Initial fields (call before stepping): a function of the reference position.
+  void set_displacement(const std::function<void(double x, double y, double& ux, double& uy)>& u);
+  void set_velocity(const std::function<void(double x, double y, double& vx, double& vy)>& v);
+
+  // ---- time stepping -------------------------------------------------------------------------
+  double stable_dt_silling_askari() const;  // sqrt(2ρ / Σ_j c β ΔV_j/|ξ|), bulk node (Silling & Askari 2005)
+  double stable_dt_simple() const;          // |ξ|_min / sqrt(E/ρ) (the document, §2)
+  double stable_dt() const;                 // the smaller of the two
+  void step(double dt_s);                   // one step of the configured integrator
+  double time_s() const { return time_; }
+  long steps() const { return steps_; }
+
+  // Adaptive dynamic relaxation (Kilic & Madenci 2010) towards the static solution with the current
+  // loads. One call = one iteration with unit fictitious step; returns the relative residual
+  // |F_int + b| / |b| (or |F_int + b| if b = 0) at the start of the iteration.
+  double relax_step();
+  void reset_relaxation() { adr_started_ = false; }
+
+  // ---- state queries -------------------------------------------------------------------------
+  double ux(int n) const { return ux_[site_of_[n]]; }
+  double uy(int n) const { return uy_[site_of_[n]]; }
+  double vx(int n) const { return vx_[site_of_[n]]; }
+  double vy(int n) const { return vy_[site_of_[n]]; }
+  void displacement(std::span<const int> nodes, std::span<double> ux_m, std::span<double> uy_m) const;
+  void velocity(std::span<const int> nodes, std::span<double> vx_m_s, std::span<double> vy_m_s) const;
+  std::vector<double> damage() const;      // per node: broken fraction of its initial bonds
+  double kinetic_energy_J() const;
+  double strain_energy_J() const;          // Σ_bonds ½ c s² |ξ| β ΔV_i ΔV_j (bonds intact)
+  // Internal force density (N/m³) at the current displacement, per node; for tests and output.
+  void internal_force(std::vector<double>& fx, std::vector<double>& fy);
+
+  PdState save_state() const;
+  void restore_state(const PdState& s);
+
+  // The numerical-failure check: throws NumericalFailure naming step, node and field.
+  void check_finite(double max_stretch_allowed = 1.0) const;
+
+ private:
+  struct Offset {
+    int a, b;         // lattice offset
+    long shift;       // a + b nx
+    double length;    // |ξ|
+    double beta;      // eq. 2.19
+    double xi_x, xi_y; // reference bond vector ξ (m)
+    double coef_A;    // c β ΔV / |ξ|    (force density per unit (ξ+η), bond at rest)
+    double coef_B;    // c β ΔV
+    double crit_r2;   // (|ξ| (1 + s0))²
+  };
+  template <bool Fracture> void force_kernel();
+  void compute_accel();                 // a = (f_int + b − c_d v)/ρ, constrained rows per BCs
+  void apply_constraints(double t);
+  void verlet_step(double dt);
+  void rk3_step(double dt);
+  void constrain(std::span<const int> nodes, bool fx, bool fy, double u0x, double u0y, double vx, double vy, bool keep_current);
+
+  PdConfig cfg_;
+  Lattice lat_;
+  int ns_ = 0;                        // number of lattice sites
+  std::vector<int> site_of_;          // node id → site
+  std::vector<int> node_of_;          // site → node id or −1
+  std::vector<double> x0_, y0_;       // reference positions per site
+  std::vector<double> ux_, uy_, vx_, vy_, ax_, ay_, fx_, fy_, bx_, by_;
+  std::vector<Offset> off_;
+  std::vector<std::vector<std::uint8_t>> intact_;  // [offset][site]
+  std::vector<int> bonds0_;           // initial bonds per site (both directions)
+  long long bonds_initial_ = 0;
+  // constraints
+  std::vector<int> c_site_;
+  std::vector<std::uint8_t> c_fix_x_, c_fix_y_;
+  std::vector<double> c_u0x_, c_u0y_, c_vx_, c_vy_, c_t0_;
+  // RK3 previous-stage right-hand sides
+  std::vector<double> ru_x_, ru_y_, rv_x_, rv_y_;
+  // ADR state
+  bool adr_started_ = false;
+  std::vector<double> adr_fprev_x_, adr_fprev_y_;
+  std::vector<std::uint8_t> adr_fixed_x_, adr_fixed_y_;
+  double lambda_ = 0;                 // fictitious density (Kilic & Madenci 2010, eq. 21)
+  std::vector<std::vector<double>> thread_fx_, thread_fy_;
+  double c_ = 0, delta_ = 0, dV_ = 0, s0_ = 0;
+  double time_ = 0;
+  long steps_ = 0;
+  bool accel_valid_ = false;
+};
+
+class NumericalFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace fsi::structure

@@ -1,0 +1,127 @@
+// A structure-only run: the [structure] table of a scene → a PdModel with its boundary conditions,
+// loads and initial fields → a time loop (or dynamic relaxation) with .vtp/.pvd frames, CSV watch
+// points, the progress line and the part summary. `main` is a thin shell around this class; the
+// coupled adapter builds the same RunConfig/PdModel and drives the model window by window.
+#pragma once
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <io/io.hpp>
+#include <scene/scene.hpp>
+
+#include "fsi/structure/analytic.hpp"
+#include "fsi/structure/pd_model.hpp"
+
+namespace fsi::structure {
+
+struct Region {  // node selection by reference position
+  enum class Kind { all, box, disk } kind = Kind::all;
+  double lo[2]{0, 0}, hi[2]{0, 0}, center[2]{0, 0}, radius = 0;
+};
+
+struct BoundarySpec {
+  enum class Type { clamp, displacement, velocity } type = Type::clamp;
+  Region region;
+  bool fix_x = true, fix_y = true;
+  double value[2]{0, 0};  // m or m/s
+};
+
+struct LoadSpec {
+  Region region;
+  double body_force_N_m3[2]{0, 0};  // or, with total, the total force (N) spread over the nodes
+  bool total = false;
+};
+
+struct WatchSpec {
+  std::string name;
+  double point_m[2]{0, 0};
+};
+
+// Affine initial fields: u = u0 + G x, v = v0 + H x (e.g. the bar's u = εx: G = [[ε,0],[0,0]]).
+struct InitialSpec {
+  double u0[2]{0, 0}, grad_u[4]{0, 0, 0, 0}, v0[2]{0, 0}, grad_v[4]{0, 0, 0, 0};
+};
+
+// Headline checks against reference solutions.
+struct BarCheck {  // seed eq. 4.16 at x; headline midpoint_error, period_error
+  bool enabled = false;
+  double strain = 0, length_m = 0, x_m = 0;
+};
+struct CantileverCheck {  // Timoshenko tip deflection; headline tip_deflection_error
+  bool enabled = false;
+  double length_m = 0, height_m = 0, tip_point_m[2]{0, 0};
+  double load_N = 0;        // total end load (N) or uniform load per length (N/m)
+  bool uniform = false;
+};
+
+struct RunConfig {
+  PdConfig pd;
+  std::vector<BoundarySpec> boundaries;
+  std::vector<LoadSpec> loads;
+  std::vector<WatchSpec> watches;
+  InitialSpec initial;
+  bool static_solve = false;       // adaptive dynamic relaxation instead of a time loop
+  double static_tolerance = 1e-6;  // relative residual
+  long static_max_iterations = 200000;
+  double dt_s = 0;                 // 0: dt_safety × stable dt
+  double dt_safety = 0.5;
+  bool force_dt = false;           // allow dt beyond the stable bound
+  double end_time_s = 0;
+  long max_steps = 0;              // 0: from end_time
+  int frames = 10;                 // .vtp frames over the run (0: none)
+  long csv_every = 1;              // watch-point CSV row every N steps
+  double max_stretch = 1.0;        // |s| beyond this is a numerical failure (exit 3)
+  long check_every = 100;
+  BarCheck bar;
+  CantileverCheck cantilever;
+};
+
+// Read and validate the [structure] table (solver = "peridynamics"); relative paths are resolved
+// against `scene_dir`. Throws scene::SceneError naming file:line:key.
+RunConfig read_run_config(const scene::Table& structure, const std::filesystem::path& scene_dir);
+
+// Apply the boundary conditions, loads and initial fields of `cfg` to a model made from cfg.pd.
+std::vector<int> select_nodes(const PdModel& model, const Region& r);
+void apply_setup(PdModel& model, const RunConfig& cfg);
+
+// Refused time step (exit 2 by convention: the scene asks for it).
+class TimeStepRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class StructureRun {
+ public:
+  StructureRun(RunConfig cfg, std::filesystem::path out_dir, std::string name = "structure");
+  // Runs to the end; writes frames, CSV and fills the summary (caller writes it). Throws
+  // TimeStepRefused, NumericalFailure or std::exception on failure.
+  void run();
+  PdModel& model() { return *model_; }
+  const RunConfig& config() const { return cfg_; }
+  nlohmann::json& summary() { return summary_.data; }
+  io::PartSummary& part_summary() { return summary_; }
+  double dt_used_s() const { return dt_; }
+
+ private:
+  void write_frame();
+  void record_watch();
+  RunConfig cfg_;
+  std::filesystem::path out_;
+  std::string name_;
+  std::unique_ptr<PdModel> model_;
+  io::PvdSeries pvd_;
+  io::CsvWriter csv_;
+  io::PartSummary summary_;
+  std::vector<int> watch_nodes_;
+  std::vector<double> row_;
+  double dt_ = 0;
+  // bar check
+  int bar_node_ = -1;
+  double bar_max_err_ = 0, bar_prev_u_ = 0, bar_prev_t_ = 0;
+  std::vector<double> bar_down_crossings_;
+  std::unique_ptr<BarSeriesAt> bar_series_;
+};
+
+}  // namespace fsi::structure

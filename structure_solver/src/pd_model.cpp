@@ -1,0 +1,594 @@
+#include "fsi/structure/pd_model.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+namespace fsi::structure {
+
+namespace {
+constexpr double pi = std::numbers::pi;
+
+// Partial-volume factor, seed eq. 2.19.
+double partial_volume(double xi, double delta, double dx) {
+  if (xi <= delta - 0.5 * dx) return 1.0;
+  if (xi <= delta + 0.5 * dx) return (delta + 0.5 * dx - xi) / dx;
+  return 0.0;
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+Dimension dimension_from_name(const std::string& n) {
+  if (n == "1d") return Dimension::chain_1d;
+  if (n == "plane_stress") return Dimension::plane_stress;
+  if (n == "plane_strain") return Dimension::plane_strain;
+  throw std::invalid_argument("unknown dimension '" + n + "' (accepted: \"1d\", \"plane_stress\", \"plane_strain\")");
+}
+Integrator integrator_from_name(const std::string& n) {
+  if (n == "verlet") return Integrator::velocity_verlet;
+  if (n == "rk3") return Integrator::rk3_low_storage;
+  throw std::invalid_argument("unknown integrator '" + n + "' (accepted: \"verlet\", \"rk3\")");
+}
+std::string name_of(Dimension d) {
+  switch (d) {
+    case Dimension::chain_1d: return "1d";
+    case Dimension::plane_stress: return "plane_stress";
+    case Dimension::plane_strain: return "plane_strain";
+  }
+  return "?";
+}
+std::string name_of(Integrator i) { return i == Integrator::velocity_verlet ? "verlet" : "rk3"; }
+std::vector<std::string> integrator_names() { return {"verlet", "rk3"}; }
+
+PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
+  if (!(cfg_.youngs_modulus_Pa > 0)) throw std::invalid_argument("Young's modulus must be > 0 Pa");
+  if (!(cfg_.density_kg_m3 > 0)) throw std::invalid_argument("density must be > 0 kg/m3");
+  if (!(cfg_.horizon_factor >= 1)) throw std::invalid_argument("horizon factor m must be >= 1 (δ = m Δx)");
+  const bool one_d = cfg_.dimension == Dimension::chain_1d;
+  if (one_d && lat_.ny != 1) throw std::invalid_argument("a 1D chain needs a single row of nodes");
+  const double dx = lat_.dx_m, E = cfg_.youngs_modulus_Pa;
+  ns_ = lat_.nx * lat_.ny;
+  delta_ = cfg_.horizon_factor * dx;
+
+  // Micromodulus, seed eq. 2.9 and the issue: per unit thickness in 2D (so divided by t here,
+  // since ΔV = Δx² t), per unit cross-section in 1D.
+  const double t = cfg_.thickness_m, A = cfg_.area_m2;
+  switch (cfg_.dimension) {
+    case Dimension::plane_strain: c_ = 48.0 * E / (5.0 * pi * std::pow(delta_, 3) * t); dV_ = dx * dx * t; break;
+    case Dimension::plane_stress: c_ = 9.0 * E / (pi * std::pow(delta_, 3) * t); dV_ = dx * dx * t; break;
+    case Dimension::chain_1d: c_ = 2.0 * E / (A * delta_ * delta_); dV_ = A * dx; break;
+  }
+  // Critical stretch: given, or from the fracture energy G0 (issue 4).
+  if (cfg_.fracture) {
+    s0_ = cfg_.critical_stretch;
+    if (s0_ <= 0) {
+      const double G0 = cfg_.fracture_energy_J_m2;
+      if (!(G0 > 0)) throw std::invalid_argument("fracture needs critical_stretch > 0 or fracture_energy_J_m2 > 0");
+      if (cfg_.dimension == Dimension::plane_stress) s0_ = std::sqrt(4.0 * pi * G0 / (9.0 * E * delta_));
+      else if (cfg_.dimension == Dimension::plane_strain) s0_ = std::sqrt(5.0 * pi * G0 / (12.0 * E * delta_));
+      else s0_ = std::sqrt(3.0 * G0 / (E * delta_));  // 1D: G0 = ∫∫ w0 over bonds crossing a point
+    }
+  }
+
+  // Reference positions, node ids.
+  x0_.resize(ns_); y0_.resize(ns_); node_of_.assign(ns_, -1);
+  for (int iy = 0; iy < lat_.ny; ++iy)
+    for (int ix = 0; ix < lat_.nx; ++ix) {
+      const int g = iy * lat_.nx + ix;
+      x0_[g] = lat_.site_x(ix); y0_[g] = lat_.site_y(iy);
+      if (lat_.present[g]) { node_of_[g] = int(site_of_.size()); site_of_.push_back(g); }
+    }
+
+  // Half family of lattice offsets with β > 0 (each bond once): b > 0, or b = 0 and a > 0.
+  const int reach = int(std::ceil(delta_ / dx + 0.5));
+  for (int b = 0; b <= (one_d ? 0 : reach); ++b)
+    for (int a = (b == 0 ? 1 : -reach); a <= reach; ++a) {
+      const double xi = dx * std::hypot(double(a), double(b));
+      const double beta = partial_volume(xi, delta_, dx);
+      if (beta <= 0) continue;
+      Offset o{};
+      o.a = a; o.b = b; o.shift = a + long(b) * lat_.nx;
+      o.xi_x = a * dx; o.xi_y = b * dx;
+      o.length = xi; o.beta = beta;
+      o.coef_B = c_ * beta * dV_;
+      o.coef_A = o.coef_B / xi;
+      o.crit_r2 = std::pow(xi * (1.0 + s0_), 2);
+      off_.push_back(o);
+    }
+
+  // Bonds present at start: both ends inside the lattice and in the body.
+  intact_.assign(off_.size(), std::vector<std::uint8_t>(ns_, 0));
+  bonds0_.assign(ns_, 0);
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& o = off_[k];
+    for (int iy = 0; iy + o.b < lat_.ny; ++iy)
+      for (int ix = std::max(0, -o.a); ix < std::min(lat_.nx, lat_.nx - o.a); ++ix) {
+        const int g = iy * lat_.nx + ix, h = int(g + o.shift);
+        if (lat_.present[g] && lat_.present[h]) {
+          intact_[k][g] = 1; ++bonds0_[g]; ++bonds0_[h]; ++bonds_initial_;
+        }
+      }
+  }
+
+  for (auto* v : {&ux_, &uy_, &vx_, &vy_, &ax_, &ay_, &fx_, &fy_, &bx_, &by_}) v->assign(ns_, 0.0);
+  // Threads: the configured number; by default one below 2·10⁵ bonds (threading does not pay there).
+  const int nthreads = cfg_.threads > 0 ? cfg_.threads : (bonds_initial_ < 200000 ? 1 : omp_get_max_threads());
+  thread_fx_.assign(std::max(0, nthreads - 1), std::vector<double>(ns_, 0.0));
+  thread_fy_ = thread_fx_;
+  // ADR fictitious density ≥ ¼ Δt² Σ_j |K_ij| with Δt = 1 (Kilic & Madenci 2010, eq. 21): the
+  // bulk row sum of the PMB stiffness is at most 2 Σ_j c β ΔV/|ξ|; a factor 2 margin on top.
+  double row = 0;
+  for (const auto& o : off_) row += 2.0 * o.coef_A;  // both directions of each offset
+  lambda_ = row;
+}
+
+double PdModel::poisson_ratio() const {
+  switch (cfg_.dimension) {
+    case Dimension::plane_stress: return 1.0 / 3.0;
+    case Dimension::plane_strain: return 0.25;
+    default: return 0.0;
+  }
+}
+
+long long PdModel::num_broken_bonds() const {
+  long long intact = 0;
+  for (const auto& m : intact_)
+    for (auto v : m) intact += v;
+  return bonds_initial_ - intact;
+}
+
+std::size_t PdModel::bytes_held() const {
+  std::size_t b = 0;
+  for (const auto* v : {&x0_, &y0_, &ux_, &uy_, &vx_, &vy_, &ax_, &ay_, &fx_, &fy_, &bx_, &by_, &ru_x_, &ru_y_, &rv_x_, &rv_y_})
+    b += v->capacity() * sizeof(double);
+  for (const auto& m : intact_) b += m.capacity();
+  for (const auto& t : thread_fx_) b += 2 * t.capacity() * sizeof(double);
+  b += (site_of_.capacity() + node_of_.capacity() + bonds0_.capacity()) * sizeof(int);
+  b += lat_.present.capacity();
+  return b;
+}
+
+std::vector<int> PdModel::nodes_in_box(const double lo[2], const double hi[2]) const {
+  std::vector<int> out;
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n];
+    if (x0_[g] >= lo[0] && x0_[g] <= hi[0] && y0_[g] >= lo[1] && y0_[g] <= hi[1]) out.push_back(n);
+  }
+  return out;
+}
+
+std::vector<int> PdModel::nodes_in_disk(const double c[2], double r) const {
+  std::vector<int> out;
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n];
+    if (std::hypot(x0_[g] - c[0], y0_[g] - c[1]) <= r) out.push_back(n);
+  }
+  return out;
+}
+
+int PdModel::nearest_node(double x, double y) const {
+  int best = 0;
+  double d2 = 1e300;
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n];
+    const double d = (x0_[g] - x) * (x0_[g] - x) + (y0_[g] - y) * (y0_[g] - y);
+    if (d < d2) { d2 = d; best = n; }
+  }
+  return best;
+}
+
+SurfaceNodes PdModel::surface_nodes() const {
+  SurfaceNodes s;
+  const bool one_d = cfg_.dimension == Dimension::chain_1d;
+  auto present = [&](int ix, int iy) {
+    return ix >= 0 && iy >= 0 && ix < lat_.nx && iy < lat_.ny && lat_.present[iy * lat_.nx + ix];
+  };
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n], ix = g % lat_.nx, iy = g / lat_.nx;
+    double nx = 0, ny = 0;
+    bool boundary = false;
+    for (int b = (one_d ? 0 : -1); b <= (one_d ? 0 : 1); ++b)
+      for (int a = -1; a <= 1; ++a) {
+        if (a == 0 && b == 0) continue;
+        if (!present(ix + a, iy + b)) { boundary = true; nx += a / std::hypot(a, b); ny += b / std::hypot(a, b); }
+      }
+    if (!boundary) continue;
+    const double len = std::hypot(nx, ny);
+    s.nodes.push_back(n);
+    s.normal_x.push_back(len > 0 ? nx / len : 0.0);
+    s.normal_y.push_back(len > 0 ? ny / len : 0.0);
+  }
+  // Rectangular body: walk the outline counter-clockwise from the lower-left corner.
+  if (!one_d && std::all_of(lat_.present.begin(), lat_.present.end(), [](auto p) { return p != 0; })) {
+    const int nx = lat_.nx, ny = lat_.ny;
+    auto id = [&](int ix, int iy) { return node_of_[iy * nx + ix]; };
+    for (int ix = 0; ix < nx; ++ix) s.outline.push_back(id(ix, 0));
+    for (int iy = 1; iy < ny; ++iy) s.outline.push_back(id(nx - 1, iy));
+    if (ny > 1) for (int ix = nx - 2; ix >= 0; --ix) s.outline.push_back(id(ix, ny - 1));
+    if (nx > 1) for (int iy = ny - 2; iy >= 1; --iy) s.outline.push_back(id(0, iy));
+  }
+  return s;
+}
+
+// ---- boundary conditions -------------------------------------------------------------------
+void PdModel::constrain(std::span<const int> nodes, bool fx, bool fy, double u0x, double u0y, double vx, double vy,
+                        bool keep_current) {
+  for (int n : nodes) {
+    const int g = site_of_.at(n);
+    c_site_.push_back(g);
+    c_fix_x_.push_back(fx); c_fix_y_.push_back(fy);
+    c_u0x_.push_back(keep_current ? ux_[g] : u0x); c_u0y_.push_back(keep_current ? uy_[g] : u0y);
+    c_vx_.push_back(vx); c_vy_.push_back(vy);
+    c_t0_.push_back(time_);
+  }
+  apply_constraints(time_);
+  accel_valid_ = false;
+  adr_fprev_x_.clear();  // rebuild the relaxation's constraint masks
+}
+
+void PdModel::clamp(std::span<const int> nodes) { constrain(nodes, true, true, 0, 0, 0, 0, false); }
+void PdModel::prescribe_displacement(std::span<const int> nodes, bool fx, bool fy, double ux, double uy) {
+  constrain(nodes, fx, fy, ux, uy, 0, 0, false);
+}
+void PdModel::prescribe_velocity(std::span<const int> nodes, bool fx, bool fy, double vx, double vy) {
+  constrain(nodes, fx, fy, 0, 0, vx, vy, true);
+}
+
+// u = u_start + v (t − t_apply), u̇ = v on the constrained components.
+void PdModel::apply_constraints(double t) {
+  for (std::size_t c = 0; c < c_site_.size(); ++c) {
+    const int g = c_site_[c];
+    if (c_fix_x_[c]) { ux_[g] = c_u0x_[c] + c_vx_[c] * (t - c_t0_[c]); vx_[g] = c_vx_[c]; ax_[g] = 0; }
+    if (c_fix_y_[c]) { uy_[g] = c_u0y_[c] + c_vy_[c] * (t - c_t0_[c]); vy_[g] = c_vy_[c]; ay_[g] = 0; }
+  }
+}
+
+void PdModel::set_body_force(int node, double bx, double by) {
+  const int g = site_of_.at(node);
+  bx_[g] = bx; by_[g] = by;
+}
+void PdModel::set_body_force(std::span<const int> nodes, std::span<const double> bx, std::span<const double> by) {
+  if (bx.size() != nodes.size() || by.size() != nodes.size())
+    throw std::invalid_argument("set_body_force: " + std::to_string(nodes.size()) + " nodes but " +
+                                std::to_string(bx.size()) + "/" + std::to_string(by.size()) + " force values");
+  for (std::size_t i = 0; i < nodes.size(); ++i) set_body_force(nodes[i], bx[i], by[i]);
+}
+void PdModel::add_body_force(std::span<const int> nodes, double bx, double by) {
+  for (int n : nodes) { bx_[site_of_.at(n)] += bx; by_[site_of_.at(n)] += by; }
+}
+void PdModel::clear_body_force() {
+  std::fill(bx_.begin(), bx_.end(), 0.0);
+  std::fill(by_.begin(), by_.end(), 0.0);
+}
+
+void PdModel::set_displacement(const std::function<void(double, double, double&, double&)>& u) {
+  for (int g : site_of_) u(x0_[g], y0_[g], ux_[g], uy_[g]);
+  apply_constraints(time_);
+  accel_valid_ = false;
+}
+void PdModel::set_velocity(const std::function<void(double, double, double&, double&)>& v) {
+  for (int g : site_of_) v(x0_[g], y0_[g], vx_[g], vy_[g]);
+  apply_constraints(time_);
+  accel_valid_ = false;
+}
+
+// ---- forces ---------------------------------------------------------------------------------
+// PMB bond force density on site i from bond (i, j = i + shift), seed eq. 2.7–2.10:
+//   f_i += c β ΔV s (ξ+η)/|ξ+η| = (A − B/|ξ+η|)(ξ+η),  A = cβΔV/|ξ|, B = cβΔV,
+// and f_j −= the same (Newton's third law, each bond once). With fracture, μ drops to 0 for good
+// once s > s0, i.e. |ξ+η|² > (|ξ|(1+s0))² — never in compression since s0 > 0.
+template <bool Fracture>
+void PdModel::force_kernel() {
+  const int nx = lat_.nx, ny = lat_.ny;
+  const int nthreads = int(thread_fx_.size()) + 1;
+  const double* ux = ux_.data();
+  const double* uy = uy_.data();
+#pragma omp parallel num_threads(nthreads) if (nthreads > 1)
+  {
+    const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+    double* fx = tid == 0 ? fx_.data() : thread_fx_[tid - 1].data();
+    double* fy = tid == 0 ? fy_.data() : thread_fy_[tid - 1].data();
+    std::fill(fx, fx + ns_, 0.0);
+    std::fill(fy, fy + ns_, 0.0);
+    for (std::size_t k = 0; k < off_.size(); ++k) {
+      const Offset o = off_[k];
+      std::uint8_t* mu = intact_[k].data();
+      const int rows = ny - o.b;
+      const int r0 = int(long(rows) * tid / nt), r1 = int(long(rows) * (tid + 1) / nt);
+      const int lo = std::max(0, -o.a), hi = std::min(nx, nx - o.a);
+      for (int iy = r0; iy < r1; ++iy) {
+        const int base = iy * nx;
+        double* fxi = fx + base;
+        double* fyi = fy + base;
+        const double* uxi = ux + base;
+        const double* uyi = uy + base;
+        const double* uxj = ux + base + o.shift;
+        const double* uyj = uy + base + o.shift;
+        std::uint8_t* m = mu + base;
+        // Pass 1 (vectorised): bond forces, accumulated on i; kept in the j row afterwards.
+        double tx[4096], ty[4096];
+        for (int s0 = lo; s0 < hi; s0 += 4096) {
+          const int s1 = std::min(hi, s0 + 4096);
+#pragma omp simd
+          for (int ix = s0; ix < s1; ++ix) {
+            const double ex = o.xi_x + uxj[ix] - uxi[ix];  // ξ + η
+            const double ey = o.xi_y + uyj[ix] - uyi[ix];
+            const double r2 = ex * ex + ey * ey;
+            double mu_b;
+            if constexpr (Fracture) {
+              const std::uint8_t keep = m[ix] & std::uint8_t(r2 <= o.crit_r2);
+              m[ix] = keep;
+              mu_b = keep;
+            } else {
+              mu_b = m[ix];
+            }
+            const double g = mu_b * (o.coef_A - o.coef_B / std::sqrt(r2));
+            tx[ix - s0] = g * ex;
+            ty[ix - s0] = g * ey;
+            fxi[ix] += g * ex;
+            fyi[ix] += g * ey;
+          }
+          double* fxj = fx + base + o.shift;
+          double* fyj = fy + base + o.shift;
+#pragma omp simd
+          for (int ix = s0; ix < s1; ++ix) {
+            fxj[ix] -= tx[ix - s0];
+            fyj[ix] -= ty[ix - s0];
+          }
+        }
+      }
+    }
+  }
+  for (const auto& t : thread_fx_) for (int g = 0; g < ns_; ++g) fx_[g] += t[g];
+  for (const auto& t : thread_fy_) for (int g = 0; g < ns_; ++g) fy_[g] += t[g];
+}
+
+void PdModel::internal_force(std::vector<double>& fx, std::vector<double>& fy) {
+  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  fx.resize(num_nodes()); fy.resize(num_nodes());
+  for (int n = 0; n < num_nodes(); ++n) { fx[n] = fx_[site_of_[n]]; fy[n] = fy_[site_of_[n]]; }
+}
+
+// ρ ü = f_int + b − c_d u̇ (seed eq. 2.10 with the damping term of eq. 5.1, opposing the velocity).
+void PdModel::compute_accel() {
+  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  const double inv_rho = 1.0 / cfg_.density_kg_m3, cd = cfg_.damping_kg_m3_s;
+#pragma omp simd
+  for (int g = 0; g < ns_; ++g) {
+    ax_[g] = (fx_[g] + bx_[g] - cd * vx_[g]) * inv_rho;
+    ay_[g] = (fy_[g] + by_[g] - cd * vy_[g]) * inv_rho;
+  }
+  for (std::size_t c = 0; c < c_site_.size(); ++c) {
+    if (c_fix_x_[c]) ax_[c_site_[c]] = 0;
+    if (c_fix_y_[c]) ay_[c_site_[c]] = 0;
+  }
+  accel_valid_ = true;
+}
+
+// ---- stability --------------------------------------------------------------------------------
+double PdModel::stable_dt_silling_askari() const {
+  // Silling & Askari (2005), eq. 8: Δt < sqrt(2ρ / Σ_j ΔV_j C_ij), C_ij = c β/|ξ| for PMB.
+  double sum = 0;
+  for (const auto& o : off_) sum += 2.0 * o.coef_A;
+  return std::sqrt(2.0 * cfg_.density_kg_m3 / sum);
+}
+double PdModel::stable_dt_simple() const {
+  return lat_.dx_m / std::sqrt(cfg_.youngs_modulus_Pa / cfg_.density_kg_m3);  // seed §1: |ξ|_min / c_k
+}
+double PdModel::stable_dt() const { return std::min(stable_dt_silling_askari(), stable_dt_simple()); }
+
+// ---- integrators ------------------------------------------------------------------------------
+void PdModel::step(double dt) {
+  if (cfg_.integrator == Integrator::velocity_verlet) verlet_step(dt);
+  else rk3_step(dt);
+  ++steps_;
+}
+
+// Velocity Verlet, the damping term taken implicitly in the closing half kick:
+//   v½ = v + ½Δt a(u, v);  u ← u + Δt v½;  v ← (v½ + ½Δt (f+b)/ρ) / (1 + ½Δt c_d/ρ).
+void PdModel::verlet_step(double dt) {
+  if (!accel_valid_) compute_accel();
+  const double h = 0.5 * dt;
+#pragma omp simd
+  for (int g = 0; g < ns_; ++g) {
+    vx_[g] += h * ax_[g]; vy_[g] += h * ay_[g];
+    ux_[g] += dt * vx_[g]; uy_[g] += dt * vy_[g];
+  }
+  time_ += dt;
+  apply_constraints(time_);
+  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  const double inv_rho = 1.0 / cfg_.density_kg_m3, cd = cfg_.damping_kg_m3_s;
+  const double denom = 1.0 / (1.0 + h * cd * inv_rho);
+#pragma omp simd
+  for (int g = 0; g < ns_; ++g) {
+    const double fx = (fx_[g] + bx_[g]) * inv_rho, fy = (fy_[g] + by_[g]) * inv_rho;
+    vx_[g] = (vx_[g] + h * fx) * denom;
+    vy_[g] = (vy_[g] + h * fy) * denom;
+    ax_[g] = fx - cd * inv_rho * vx_[g];
+    ay_[g] = fy - cd * inv_rho * vy_[g];
+  }
+  apply_constraints(time_);
+  accel_valid_ = true;
+}
+
+// Low-storage RK3 (Wray; seed §2 and §1): q_k = q_{k−1} + Δt (γ_k R(q_{k−1}) + ζ_k R(q_{k−2})),
+// q = (u, u̇), R = (u̇, ü); γ = 8/15, 5/12, 3/4; ζ = 0, −17/60, −5/12.
+void PdModel::rk3_step(double dt) {
+  static constexpr double gamma[3] = {8.0 / 15.0, 5.0 / 12.0, 3.0 / 4.0};
+  static constexpr double zeta[3] = {0.0, -17.0 / 60.0, -5.0 / 12.0};
+  static constexpr double stage_time[3] = {8.0 / 15.0, 2.0 / 3.0, 1.0};
+  if (ru_x_.empty()) for (auto* v : {&ru_x_, &ru_y_, &rv_x_, &rv_y_}) v->assign(ns_, 0.0);
+  const double t0 = time_;
+  for (int k = 0; k < 3; ++k) {
+    if (k > 0 || !accel_valid_) compute_accel();
+    const double gk = gamma[k] * dt, zk = zeta[k] * dt;
+#pragma omp simd
+    for (int g = 0; g < ns_; ++g) {
+      const double rux = vx_[g], ruy = vy_[g], rvx = ax_[g], rvy = ay_[g];
+      ux_[g] += gk * rux + zk * ru_x_[g];
+      uy_[g] += gk * ruy + zk * ru_y_[g];
+      vx_[g] += gk * rvx + zk * rv_x_[g];
+      vy_[g] += gk * rvy + zk * rv_y_[g];
+      ru_x_[g] = rux; ru_y_[g] = ruy; rv_x_[g] = rvx; rv_y_[g] = rvy;
+    }
+    time_ = t0 + stage_time[k] * dt;
+    apply_constraints(time_);
+  }
+  accel_valid_ = false;
+}
+
+// ---- adaptive dynamic relaxation (Kilic & Madenci 2010) ------------------------------------
+//   v^{n+½} = ((2 − c^n) v^{n−½} + 2 F^n/λ) / (2 + c^n),  u^{n+1} = u^n + v^{n+½}   (Δt = 1)
+//   c^n = 2 sqrt(uᵀ ¹K u / uᵀu),  ¹K_ii = −(F_i^n − F_i^{n−1}) / (λ v_i^{n−½})
+// F = f_int + b (force density), λ the fictitious density. First iteration: v^{½} = F^0/(2λ).
+double PdModel::relax_step() {
+  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  // Constrained components carry reactions, which do not drive the relaxation.
+  if (adr_fprev_x_.size() != std::size_t(ns_)) {
+    adr_fprev_x_.assign(ns_, 0.0); adr_fprev_y_.assign(ns_, 0.0);
+    adr_fixed_x_.assign(ns_, 0); adr_fixed_y_.assign(ns_, 0);
+    for (std::size_t c = 0; c < c_site_.size(); ++c) { adr_fixed_x_[c_site_[c]] |= c_fix_x_[c]; adr_fixed_y_[c_site_[c]] |= c_fix_y_[c]; }
+  }
+  const auto& fixed_x = adr_fixed_x_;
+  const auto& fixed_y = adr_fixed_y_;
+  double res2 = 0, load2 = 0, num = 0, den = 0;
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n];
+    const double Fx = fixed_x[g] ? 0.0 : fx_[g] + bx_[g], Fy = fixed_y[g] ? 0.0 : fy_[g] + by_[g];
+    res2 += Fx * Fx + Fy * Fy;
+    load2 += (fixed_x[g] ? 0 : bx_[g] * bx_[g]) + (fixed_y[g] ? 0 : by_[g] * by_[g]);
+    if (adr_started_) {
+      if (vx_[g] != 0) { const double K = -(Fx - adr_fprev_x_[g]) / (lambda_ * vx_[g]); num += ux_[g] * K * ux_[g]; }
+      if (vy_[g] != 0) { const double K = -(Fy - adr_fprev_y_[g]) / (lambda_ * vy_[g]); num += uy_[g] * K * uy_[g]; }
+      den += ux_[g] * ux_[g] + uy_[g] * uy_[g];
+    }
+    fx_[g] = Fx; fy_[g] = Fy;
+  }
+  double cdamp = 0;
+  if (adr_started_ && den > 0 && num > 0) cdamp = std::min(2.0 * std::sqrt(num / den), 1.999);
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n];
+    if (!adr_started_) {
+      vx_[g] = 0.5 * fx_[g] / lambda_;
+      vy_[g] = 0.5 * fy_[g] / lambda_;
+    } else {
+      vx_[g] = ((2.0 - cdamp) * vx_[g] + 2.0 * fx_[g] / lambda_) / (2.0 + cdamp);
+      vy_[g] = ((2.0 - cdamp) * vy_[g] + 2.0 * fy_[g] / lambda_) / (2.0 + cdamp);
+    }
+    if (fixed_x[g]) vx_[g] = 0;
+    if (fixed_y[g]) vy_[g] = 0;
+    ux_[g] += vx_[g]; uy_[g] += vy_[g];
+    adr_fprev_x_[g] = fx_[g]; adr_fprev_y_[g] = fy_[g];
+  }
+  adr_started_ = true;
+  ++steps_;
+  apply_constraints(time_);
+  accel_valid_ = false;
+  return load2 > 0 ? std::sqrt(res2 / load2) : std::sqrt(res2);
+}
+
+// ---- queries ----------------------------------------------------------------------------------
+void PdModel::displacement(std::span<const int> nodes, std::span<double> ux, std::span<double> uy) const {
+  for (std::size_t i = 0; i < nodes.size(); ++i) { ux[i] = ux_[site_of_.at(nodes[i])]; uy[i] = uy_[site_of_[nodes[i]]]; }
+}
+void PdModel::velocity(std::span<const int> nodes, std::span<double> vx, std::span<double> vy) const {
+  for (std::size_t i = 0; i < nodes.size(); ++i) { vx[i] = vx_[site_of_.at(nodes[i])]; vy[i] = vy_[site_of_[nodes[i]]]; }
+}
+
+std::vector<double> PdModel::damage() const {
+  std::vector<int> alive(ns_, 0);
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& m = intact_[k];
+    for (int g = 0; g < ns_; ++g)
+      if (m[g]) { ++alive[g]; ++alive[g + off_[k].shift]; }
+  }
+  std::vector<double> d(num_nodes(), 0.0);
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n];
+    d[n] = bonds0_[g] > 0 ? 1.0 - double(alive[g]) / bonds0_[g] : 0.0;
+  }
+  return d;
+}
+
+double PdModel::kinetic_energy_J() const {
+  double e = 0;
+  for (int g : site_of_) e += vx_[g] * vx_[g] + vy_[g] * vy_[g];
+  return 0.5 * cfg_.density_kg_m3 * dV_ * e;
+}
+
+double PdModel::strain_energy_J() const {
+  // Pairwise bond energy ½ c s² |ξ| per unit volume², weighted β ΔV_i ΔV_j (its gradient is eq. 2.7).
+  double e = 0;
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& o = off_[k];
+    const auto& m = intact_[k];
+    double ek = 0;
+    for (int g = 0; g < ns_; ++g) {
+      if (!m[g]) continue;
+      const long h = g + o.shift;
+      const double ex = o.xi_x + ux_[h] - ux_[g], ey = o.xi_y + uy_[h] - uy_[g];
+      const double s = std::sqrt(ex * ex + ey * ey) / o.length - 1.0;
+      ek += s * s;
+    }
+    e += 0.5 * o.coef_B * dV_ * o.length * ek;
+  }
+  return e;
+}
+
+PdState PdModel::save_state() const {
+  PdState s;
+  s.time_s = time_; s.steps = steps_;
+  s.ux = ux_; s.uy = uy_; s.vx = vx_; s.vy = vy_; s.ax = ax_; s.ay = ay_;
+  s.rhs_prev_u_x = ru_x_; s.rhs_prev_u_y = ru_y_; s.rhs_prev_v_x = rv_x_; s.rhs_prev_v_y = rv_y_;
+  s.intact = intact_;
+  s.accel_valid = accel_valid_;
+  return s;
+}
+
+void PdModel::restore_state(const PdState& s) {
+  if (s.ux.size() != std::size_t(ns_)) throw std::invalid_argument("restore_state: the state belongs to another model");
+  time_ = s.time_s; steps_ = s.steps;
+  ux_ = s.ux; uy_ = s.uy; vx_ = s.vx; vy_ = s.vy; ax_ = s.ax; ay_ = s.ay;
+  ru_x_ = s.rhs_prev_u_x; ru_y_ = s.rhs_prev_u_y; rv_x_ = s.rhs_prev_v_x; rv_y_ = s.rhs_prev_v_y;
+  intact_ = s.intact;
+  accel_valid_ = s.accel_valid;
+}
+
+void PdModel::check_finite(double max_stretch_allowed) const {
+  for (int n = 0; n < num_nodes(); ++n) {
+    const int g = site_of_[n];
+    const double vals[4] = {ux_[g], uy_[g], vx_[g], vy_[g]};
+    static const char* names[4] = {"displacement x", "displacement y", "velocity x", "velocity y"};
+    for (int f = 0; f < 4; ++f)
+      if (!std::isfinite(vals[f]))
+        throw NumericalFailure("non-finite " + std::string(names[f]) + " at step " + std::to_string(steps_) + ", t = " +
+                               fmt(time_) + " s, node " + std::to_string(n) + " (x = " + fmt(x0_[g]) + ", y = " +
+                               fmt(y0_[g]) + " m): reduce dt (stable dt " + fmt(stable_dt()) + " s) or check the loads");
+  }
+  if (max_stretch_allowed <= 0) return;
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& o = off_[k];
+    for (int g = 0; g < ns_; ++g) {
+      if (!intact_[k][g]) continue;
+      const long h = g + o.shift;
+      const double ex = o.xi_x + ux_[h] - ux_[g], ey = o.xi_y + uy_[h] - uy_[g];
+      const double s = std::sqrt(ex * ex + ey * ey) / o.length - 1.0;
+      if (std::abs(s) > max_stretch_allowed)
+        throw NumericalFailure("exploding bond stretch s = " + fmt(s) + " at step " + std::to_string(steps_) + ", t = " +
+                               fmt(time_) + " s, node " + std::to_string(node_of_[g]) + " (x = " + fmt(x0_[g]) +
+                               ", y = " + fmt(y0_[g]) + " m), field 'stretch': the solution diverged; reduce dt (stable dt " +
+                               fmt(stable_dt()) + " s)");
+    }
+  }
+}
+
+}  // namespace fsi::structure

@@ -1,0 +1,199 @@
+#include "fsi/structure/structure_run.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "fsi/structure/analytic.hpp"
+
+namespace fsi::structure {
+
+namespace {
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+StructureRun::StructureRun(RunConfig cfg, std::filesystem::path out_dir, std::string name)
+    : cfg_(std::move(cfg)), out_(std::move(out_dir)), name_(std::move(name)) {
+  model_ = std::make_unique<PdModel>(cfg_.pd);
+  apply_setup(*model_, cfg_);
+  auto& m = *model_;
+
+  // Time step: the scene's, or a safety fraction of the stable bound; refuse one beyond the bound.
+  const double stable = m.stable_dt();
+  dt_ = cfg_.dt_s > 0 ? cfg_.dt_s : cfg_.dt_safety * stable;
+  if (!cfg_.static_solve && dt_ > stable && !cfg_.force_dt)
+    throw TimeStepRefused("structure.time.dt_s = " + fmt(dt_) + " s exceeds the stable time step " + fmt(stable) +
+                          " s (Silling-Askari bound " + fmt(m.stable_dt_silling_askari()) + " s, |xi|_min/sqrt(E/rho) = " +
+                          fmt(m.stable_dt_simple()) + " s): lower dt_s or set force_dt = true");
+
+  std::filesystem::create_directories(out_);
+  if (cfg_.frames > 0) pvd_ = io::PvdSeries(out_, name_);
+  std::vector<std::string> cols{"t_s"};
+  for (const auto& w : cfg_.watches) {
+    watch_nodes_.push_back(m.nearest_node(w.point_m[0], w.point_m[1]));
+    for (const char* c : {"_ux_m", "_uy_m", "_vx_m_s", "_vy_m_s"}) cols.push_back(w.name + c);
+  }
+  cols.push_back("kinetic_energy_J");
+  cols.push_back("strain_energy_J");
+  cols.push_back("broken_bonds");
+  csv_ = io::CsvWriter(out_ / (name_ + "_watch.csv"), cols);
+  row_.resize(cols.size());
+  if (cfg_.bar.enabled) {
+    bar_node_ = m.nearest_node(cfg_.bar.x_m, m.ref_y(0));
+    bar_prev_u_ = m.ux(bar_node_);
+    bar_series_ = std::make_unique<BarSeriesAt>(m.ref_x(bar_node_), cfg_.bar.strain, cfg_.bar.length_m,
+                                                std::sqrt(cfg_.pd.youngs_modulus_Pa / cfg_.pd.density_kg_m3));
+  }
+  auto& s = summary_.data;
+  s["solver"] = "peridynamics";
+  s["dimension"] = name_of(cfg_.pd.dimension);
+  s["integrator"] = cfg_.static_solve ? "adaptive_dynamic_relaxation" : name_of(cfg_.pd.integrator);
+  s["nodes"] = m.num_nodes();
+  s["bonds"] = m.num_bonds();
+  s["spacing_m"] = m.dx_m();
+  s["horizon_m"] = m.horizon_m();
+  s["dt_stable_s"] = stable;
+  s["dt_silling_askari_s"] = m.stable_dt_silling_askari();
+  s["dt_simple_s"] = m.stable_dt_simple();
+  s["dt_used_s"] = cfg_.static_solve ? 0.0 : dt_;
+  s["bytes_per_bond"] = double(m.bytes_held()) / std::max<long long>(1, m.num_bonds());
+  if (cfg_.pd.fracture) s["critical_stretch"] = m.critical_stretch();
+  summary_.headline() = nlohmann::json::object();
+}
+
+void StructureRun::write_frame() {
+  if (!pvd_.enabled()) return;
+  auto& m = *model_;
+  const int n = m.num_nodes();
+  std::vector<double> xy(2 * n), u(2 * n), v(2 * n);
+  for (int i = 0; i < n; ++i) {
+    xy[2 * i] = m.ref_x(i); xy[2 * i + 1] = m.ref_y(i);
+    u[2 * i] = m.ux(i); u[2 * i + 1] = m.uy(i);
+    v[2 * i] = m.vx(i); v[2 * i + 1] = m.vy(i);
+  }
+  const auto d = m.damage();
+  const auto path = pvd_.next_frame(".vtp");
+  io::write_vtp(path, xy, {{"displacement", 2, u}, {"velocity", 2, v}, {"damage", 1, d}}, m.time_s());
+  pvd_.add(path, m.time_s());
+}
+
+void StructureRun::record_watch() {
+  auto& m = *model_;
+  std::size_t c = 0;
+  row_[c++] = m.time_s();
+  for (int n : watch_nodes_) { row_[c++] = m.ux(n); row_[c++] = m.uy(n); row_[c++] = m.vx(n); row_[c++] = m.vy(n); }
+  row_[c++] = m.kinetic_energy_J();
+  row_[c++] = m.strain_energy_J();
+  row_[c++] = double(m.num_broken_bonds());
+  csv_.row(row_);
+}
+
+void StructureRun::run() {
+  auto& m = *model_;
+  auto& s = summary_.data;
+  const double E0 = m.kinetic_energy_J() + m.strain_energy_J();
+  double force_seconds = 0;
+  long timed_steps = 0;
+  write_frame();
+  record_watch();
+
+  if (cfg_.static_solve) {
+    // Adaptive dynamic relaxation to the static solution (Kilic & Madenci 2010).
+    io::Progress progress(name_ + " relaxation: ", 0);
+    double res = 1;
+    long it = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (; it < cfg_.static_max_iterations; ++it) {
+      res = m.relax_step();
+      if (it % cfg_.check_every == 0) m.check_finite(cfg_.max_stretch);
+      if (it > 10 && res < cfg_.static_tolerance) break;
+      if (it % 1000 == 0) progress.update(0, it);
+    }
+    force_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    timed_steps = it + 1;
+    m.check_finite(cfg_.max_stretch);
+    s["relaxation_iterations"] = it + 1;
+    s["relaxation_residual"] = res;
+    s["converged"] = res < cfg_.static_tolerance;
+    if (res >= cfg_.static_tolerance)
+      throw NumericalFailure("dynamic relaxation did not converge: residual " + fmt(res) + " > tolerance " +
+                             fmt(cfg_.static_tolerance) + " after " + std::to_string(it) +
+                             " iterations; raise structure.static.max_iterations");
+    record_watch();
+    write_frame();
+  } else {
+    const long nsteps = cfg_.max_steps > 0 ? cfg_.max_steps : long(std::ceil(cfg_.end_time_s / dt_ - 1e-9));
+    const double t_end = nsteps * dt_;
+    const long frame_every = cfg_.frames > 0 ? std::max<long>(1, nsteps / cfg_.frames) : 0;
+    io::Progress progress(name_ + ": ", t_end);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (long n = 1; n <= nsteps; ++n) {
+      m.step(dt_);
+      if (!std::isfinite(m.ux(0)) || n % cfg_.check_every == 0) m.check_finite(cfg_.max_stretch);
+      if (bar_node_ >= 0) {  // seed eq. 4.16 at the watch point, every step
+        const double u = m.ux(bar_node_), t = m.time_s();
+        const double ue = (*bar_series_)(t);
+        bar_max_err_ = std::max(bar_max_err_, std::abs(u - ue));
+        if (bar_prev_u_ > 0 && u <= 0)  // downward zero crossing, linearly interpolated
+          bar_down_crossings_.push_back(bar_prev_t_ + (t - bar_prev_t_) * bar_prev_u_ / (bar_prev_u_ - u));
+        bar_prev_u_ = u; bar_prev_t_ = t;
+      }
+      if (n % cfg_.csv_every == 0 || n == nsteps) record_watch();
+      if (frame_every && (n % frame_every == 0 || n == nsteps)) write_frame();
+      progress.update(m.time_s(), n);
+    }
+    force_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    timed_steps = nsteps;
+    m.check_finite(cfg_.max_stretch);
+    progress.finish(m.time_s(), nsteps);
+    const double E1 = m.kinetic_energy_J() + m.strain_energy_J();
+    s["energy_initial_J"] = E0;
+    s["energy_final_J"] = E1;
+  }
+
+  s["steps"] = m.steps();
+  s["time_s"] = m.time_s();
+  s["broken_bonds"] = m.num_broken_bonds();
+  // Whole-step wall time per bond (includes output and checks, so an upper bound on the kernel).
+  const double evals = cfg_.static_solve || cfg_.pd.integrator == Integrator::velocity_verlet ? 1.0 : 3.0;
+  s["ns_per_bond_step"] = 1e9 * force_seconds / (double(timed_steps) * std::max<long long>(1, m.num_bonds()));
+  s["force_evaluations_per_step"] = evals;
+  auto& w = s["watch"] = nlohmann::json::object();
+  for (std::size_t i = 0; i < watch_nodes_.size(); ++i) {
+    const int n = watch_nodes_[i];
+    w[cfg_.watches[i].name] = {{"node", n}, {"x_m", m.ref_x(n)}, {"y_m", m.ref_y(n)}, {"ux_m", m.ux(n)}, {"uy_m", m.uy(n)},
+                               {"vx_m_s", m.vx(n)}, {"vy_m_s", m.vy(n)}};
+  }
+  auto& h = summary_.headline();
+  const auto dmg = m.damage();
+  h["max_damage"] = dmg.empty() ? 0.0 : *std::max_element(dmg.begin(), dmg.end());
+  if (cfg_.bar.enabled) {
+    const double c_wave = std::sqrt(cfg_.pd.youngs_modulus_Pa / cfg_.pd.density_kg_m3);
+    h["midpoint_error"] = bar_max_err_ / (std::abs(cfg_.bar.strain) * cfg_.bar.length_m);
+    if (bar_down_crossings_.size() >= 2) {
+      const double T = (bar_down_crossings_.back() - bar_down_crossings_.front()) / double(bar_down_crossings_.size() - 1);
+      const double Te = bar_period_s(cfg_.bar.length_m, c_wave);
+      s["period_s"] = T;
+      s["period_exact_s"] = Te;
+      h["period_error"] = std::abs(T - Te) / Te;
+    }
+  }
+  if (cfg_.cantilever.enabled) {
+    const auto& k = cfg_.cantilever;
+    const int tip = m.nearest_node(k.tip_point_m[0], k.tip_point_m[1]);
+    BeamSection sec{k.length_m, k.height_m, cfg_.pd.thickness_m, cfg_.pd.youngs_modulus_Pa, m.poisson_ratio(),
+                    cfg_.pd.dimension == Dimension::plane_strain};
+    const double ref = k.uniform ? timoshenko_tip_deflection_uniform(sec, k.load_N) : timoshenko_tip_deflection_end_load(sec, k.load_N);
+    s["tip_deflection_m"] = m.uy(tip);
+    s["tip_deflection_timoshenko_m"] = ref;
+    h["tip_deflection_error"] = std::abs(m.uy(tip) - ref) / std::abs(ref);
+  }
+}
+
+}  // namespace fsi::structure
