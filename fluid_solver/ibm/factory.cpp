@@ -1,10 +1,123 @@
-// Integration seam only: the IBM library (issue 5) replaces this with the real factory.
+// [[fluid.body]] and [fluid.ibm] scene tables → ImmersedBoundary (keys: docs/ibm.md).
 #include "factory.hpp"
 
+#include <cmath>
+#include <numbers>
+
+#include "ibm/immersed_boundary.hpp"
+
 namespace fsi::fluid::ibm {
-std::unique_ptr<ImmersedForcing> make_from_scene(const scene::Table& fluid, const Grid&) {
-  if (fluid.has("body"))
-    fluid.fail("body", "immersed bodies are not available in this build (IBM library not built)");
-  return nullptr;
+
+namespace {
+using scene::Range;
+
+std::array<double, 2> pair_or(const scene::Table& t, std::string_view key, std::array<double, 2> fallback) {
+  auto v = t.numbers_opt(key, 2);
+  return v ? std::array<double, 2>{(*v)[0], (*v)[1]} : fallback;
 }
+
+RigidBody read_body(const scene::Table& t, const Grid& grid, int index) {
+  RigidBody b;
+  b.name = t.string_or("name", "body" + std::to_string(index));
+  const double h = std::max(grid.dx, grid.dy);
+  if (std::fabs(grid.dx - grid.dy) > 1e-6 * h)
+    t.fail("shape", "immersed bodies need square cells (dx = dy); got dx = " + std::to_string(grid.dx) + ", dy = " +
+                        std::to_string(grid.dy) + ": choose nx, ny so that lx/nx = ly/ny");
+  const std::string shape = t.string("shape", {"circle", "rectangle", "polygon", "polyline", "markers"});
+  double retraction = 0;
+  if (shape == "circle") {
+    b.shape = ShapeKind::circle;
+    b.radius = 0.5 * t.number("diameter", Range::positive());
+    b.x0 = pair_or(t, "center", {0, 0});
+    b.reference_length = 2 * b.radius;
+    retraction = t.number_or("retraction", breugem_retraction, Range::between(0, 1));
+  } else if (shape == "rectangle") {
+    b.shape = ShapeKind::rectangle;
+    b.width = t.number("width", Range::positive());
+    b.height = t.number("height", Range::positive());
+    b.x0 = pair_or(t, "center", {0, 0});
+    b.reference_length = b.height;
+    retraction = t.number_or("retraction", breugem_retraction, Range::between(0, 1));
+  } else {
+    const std::vector<double> v = t.numbers(shape == "markers" ? "points" : "vertices");
+    if (v.size() % 2 != 0 || v.size() < 4) t.fail(shape == "markers" ? "points" : "vertices", "need x, y pairs (at least 2 points)");
+    // Body frame: centred on the polygon centroid, or on `center` (default: the first vertex) for open sets.
+    std::array<double, 2> c{v[0], v[1]};
+    if (shape == "polygon") {
+      const PolygonMoments pm = polygon_moments(v);
+      if (pm.area <= 0) t.fail("vertices", "the polygon encloses no area");
+      c = {pm.cx, pm.cy};
+      b.shape = ShapeKind::polygon;
+      retraction = t.number_or("retraction", breugem_retraction, Range::between(0, 1));
+    } else {
+      b.shape = shape == "polyline" ? ShapeKind::polyline : ShapeKind::markers;
+      c = pair_or(t, "center", c);
+    }
+    b.x0 = c;
+    for (std::size_t k = 0; k < v.size(); k += 2) b.vertices.insert(b.vertices.end(), {v[k] - c[0], v[k + 1] - c[1]});
+    double ymin = 1e300, ymax = -1e300;
+    for (std::size_t k = 1; k < v.size(); k += 2) ymin = std::min(ymin, v[k]), ymax = std::max(ymax, v[k]);
+    b.reference_length = ymax > ymin ? ymax - ymin : 1.0;
+  }
+  b.theta0 = t.number_or("angle_deg", 0.0) * std::numbers::pi / 180.0;
+  b.reference_length = t.number_or("reference_length", b.reference_length, Range::positive());
+  b.reference_velocity = t.number_or("reference_velocity", 1.0, Range::positive());
+  b.group.iterations = int(t.integer_or("forcing_iterations", 2, Range::between(1, 50)));
+
+  const std::string motion = t.string_or("motion", "fixed", {"fixed", "prescribed", "free"});
+  if (motion == "prescribed") {
+    b.motion = MotionKind::prescribed;
+    PrescribedMotion& p = b.prescribed;
+    p.velocity = pair_or(t, "velocity", {0, 0});
+    p.amplitude = pair_or(t, "amplitude", {0, 0});
+    p.frequency = t.number_or("frequency", 0.0, Range::non_negative());
+    p.angular_velocity = t.number_or("angular_velocity", 0.0);
+    p.angle_amplitude = t.number_or("angle_amplitude_deg", 0.0) * std::numbers::pi / 180.0;
+    p.angle_frequency = t.number_or("angle_frequency", 0.0, Range::non_negative());
+  } else if (motion == "free") {
+    b.motion = MotionKind::free;
+    FreeMotion& f = b.free;
+    f.density_ratio = t.number("density_ratio", Range::positive());
+    f.gravity = pair_or(t, "gravity", {0, 0});
+    f.rotation = t.boolean_or("rotation", true);
+    f.translation = {t.boolean_or("move_x", true), t.boolean_or("move_y", true)};
+    if (b.shape == ShapeKind::polyline || b.shape == ShapeKind::markers)
+      t.fail("motion", "a free body must enclose a volume (circle, rectangle or polygon), not an open " + shape);
+  }
+  auto v0 = t.numbers_opt("initial_velocity", 2);
+  if (v0) {
+    if (b.motion != MotionKind::free) t.fail("initial_velocity", "only free bodies take an initial velocity");
+    b.uc = {(*v0)[0], (*v0)[1]};
+  }
+  try {
+    build_geometry(b, h, retraction);
+  } catch (const std::invalid_argument& e) {
+    t.fail("shape", e.what());
+  }
+  t.finish();
+  return b;
+}
+}  // namespace
+
+std::unique_ptr<ImmersedBoundary> make_immersed_boundary(const scene::Table& fluid, const Grid& grid) {
+  Options opt;
+  if (auto ibm = fluid.sub_opt("ibm")) {
+    if (auto p = ibm->numbers_opt("dp_probes", 4)) opt.dp_probes = *p;
+    opt.stats_window = ibm->number_or("stats_window", opt.stats_window, Range{0, 1, true, false});
+    ibm->finish();
+  }
+  auto ib = std::make_unique<ImmersedBoundary>(grid, opt);
+  int index = 0;
+  for (const scene::Table& t : fluid.tables("body")) ib->add_body(read_body(t, grid, index++));
+  return ib;
+}
+
+std::unique_ptr<ImmersedForcing> make_from_scene(const scene::Table& fluid, const Grid& grid) {
+  if (!fluid.has("body")) {
+    if (fluid.has("ibm")) fluid.fail("ibm", "[fluid.ibm] options given but the scene has no [[fluid.body]]");
+    return nullptr;
+  }
+  return make_immersed_boundary(fluid, grid);
+}
+
 }  // namespace fsi::fluid::ibm

@@ -1,0 +1,362 @@
+#include "ibm/immersed_boundary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "ibm/series.hpp"
+
+namespace fsi::fluid::ibm {
+
+// ---------------------------------------------------------------- deformable surface
+DeformableSurface::DeformableSurface(std::string name, std::span<const double> xy, std::span<const double> volume,
+                                     bool closed, int iterations)
+    : name_(std::move(name)) {
+  if (xy.size() != 2 * volume.size() || volume.empty())
+    throw std::invalid_argument("deformable surface '" + name_ + "': need one volume per marker and 2 coordinates each (got " +
+                                std::to_string(xy.size()) + " coordinates, " + std::to_string(volume.size()) + " volumes)");
+  if (iterations < 1) throw std::invalid_argument("deformable surface '" + name_ + "': forcing iterations N_s must be ≥ 1");
+  group_.m.x.resize(volume.size());
+  group_.m.y.resize(volume.size());
+  group_.m.dv.assign(volume.begin(), volume.end());
+  group_.m.closed = closed;
+  group_.iterations = iterations;
+  group_.allocate();
+  force_acc_.assign(xy.size(), 0.0);
+  force_step_.assign(xy.size(), 0.0);
+  std::vector<double> zero(xy.size(), 0.0);
+  set_markers(xy, zero);
+}
+
+void DeformableSurface::set_markers(std::span<const double> xy, std::span<const double> vel) {
+  const std::size_t n = size();
+  if (xy.size() != 2 * n || vel.size() != 2 * n)
+    throw std::invalid_argument("deformable surface '" + name_ + "': set_markers expects " + std::to_string(2 * n) +
+                                " numbers for positions and for velocities, got " + std::to_string(xy.size()) + " and " +
+                                std::to_string(vel.size()));
+  for (std::size_t l = 0; l < n; ++l) {
+    if (!std::isfinite(xy[2 * l]) || !std::isfinite(xy[2 * l + 1]) || !std::isfinite(vel[2 * l]) || !std::isfinite(vel[2 * l + 1]))
+      throw NumericalError("deformable surface '" + name_ + "': marker " + std::to_string(l) + " received a non-finite position or velocity");
+    group_.m.x[l] = xy[2 * l];
+    group_.m.y[l] = xy[2 * l + 1];
+    group_.m.u[l] = vel[2 * l];
+    group_.m.v[l] = vel[2 * l + 1];
+  }
+}
+
+std::array<double, 2> DeformableSurface::total_force_on_fluid_nd() const {
+  std::array<double, 2> f{0, 0};
+  for (std::size_t l = 0; l < size(); ++l) { f[0] += force_step_[2 * l]; f[1] += force_step_[2 * l + 1]; }
+  return f;
+}
+
+// ---------------------------------------------------------------- immersed boundary
+ImmersedBoundary::ImmersedBoundary(const Grid& grid, Options options) : grid_(grid), opt_(std::move(options)) {
+  if (!opt_.dp_probes.empty() && opt_.dp_probes.size() != 4)
+    throw std::invalid_argument("IBM: dp_probes needs x1, y1, x2, y2 (4 numbers)");
+  t_series_.reserve(1 << 16);
+}
+
+RigidBody& ImmersedBoundary::add_body(RigidBody body) {
+  if (body.group.m.size() == 0) throw std::invalid_argument("IBM: body '" + body.name + "' has no markers (call build_geometry)");
+  bodies_.push_back(std::make_unique<RigidBody>(std::move(body)));
+  RigidBody& b = *bodies_.back();
+  b.xc = b.x0;
+  b.theta = b.theta0;
+  if (b.motion == MotionKind::prescribed) b.set_prescribed_state(0.0);
+  b.place_markers();
+  groups_.push_back(&b.group);
+  acc_.push_back({0, 0, 0});
+  loads_.emplace_back();
+  cd_series_.emplace_back().reserve(1 << 16);
+  cl_series_.emplace_back().reserve(1 << 16);
+  return b;
+}
+
+DeformableSurface& ImmersedBoundary::add_surface(std::unique_ptr<DeformableSurface> s) {
+  surfaces_.push_back(std::move(s));
+  groups_.push_back(&surfaces_.back()->group_);
+  return *surfaces_.back();
+}
+
+double ImmersedBoundary::slip_error() const {
+  double e = 0;
+  for (const MarkerGroup* g : groups_) e = std::max(e, g->slip_error);
+  return e;
+}
+
+// Uhlmann / Breugem multi-direct forcing on all marker groups together (seed eq. 3.18).
+void ImmersedBoundary::force_groups(Field& u, Field& v, double dt_k, int substep, double t_k) {
+  int n_iter = 0;
+  for (MarkerGroup* g : groups_) {
+    const MarkerSet& m = g->m;
+    for (std::size_t l = 0; l < m.size(); ++l)
+      if (!(m.x[l] >= 0 && m.x[l] <= grid_.lx && m.y[l] >= 0 && m.y[l] <= grid_.ly))
+        throw NumericalError("IBM: marker " + std::to_string(l) + " at (" + std::to_string(m.x[l]) + ", " + std::to_string(m.y[l]) +
+                             ") left the domain [0, " + std::to_string(grid_.lx) + "] × [0, " + std::to_string(grid_.ly) +
+                             "] at t = " + std::to_string(t_k) + "; enlarge the domain or stop the run earlier");
+    make_stencils(grid_, Stagger::u_face, m.x, m.y, g->su);
+    make_stencils(grid_, Stagger::v_face, m.x, m.y, g->sv);
+    std::fill(g->m.fx.begin(), g->m.fx.end(), 0.0);
+    std::fill(g->m.fy.begin(), g->m.fy.end(), 0.0);
+    n_iter = std::max(n_iter, g->iterations);
+  }
+  for (int s = 1; s <= n_iter; ++s) {
+    // All interpolations from the same u** first, then all spreading (Breugem 2012, eq. 9–11).
+    for (MarkerGroup* g : groups_) {
+      if (g->iterations < s) continue;
+      interpolate_all(u, g->su, g->iu);
+      interpolate_all(v, g->sv, g->iv);
+      MarkerSet& m = g->m;
+      for (std::size_t l = 0; l < m.size(); ++l) {
+        g->dfx[l] = (m.u[l] - g->iu[l]) / dt_k;  // ΔF_l = (U_p − U**_l)/dt_k  (seed eq. 3.5)
+        g->dfy[l] = (m.v[l] - g->iv[l]) / dt_k;
+        if (!std::isfinite(g->dfx[l]) || !std::isfinite(g->dfy[l]))
+          throw NumericalError("IBM: non-finite velocity at marker " + std::to_string(l) + " (" + std::to_string(m.x[l]) + ", " +
+                               std::to_string(m.y[l]) + "), substep " + std::to_string(substep) + ", t = " + std::to_string(t_k) +
+                               ": the flow diverged; reduce the time step (CFL) or check the scene");
+        m.fx[l] += g->dfx[l];
+        m.fy[l] += g->dfy[l];
+      }
+    }
+    for (MarkerGroup* g : groups_) {
+      if (g->iterations < s) continue;
+      // u** += dt_k S ΔF  (seed eq. 3.10): spread ΔF·dt_k.
+      const double inv_area = 1.0 / (grid_.dx * grid_.dy);
+      const MarkerSet& m = g->m;
+      for (std::size_t l = 0; l < m.size(); ++l) {
+        spread(u, g->su[l], g->dfx[l] * dt_k * m.dv[l], inv_area);
+        spread(v, g->sv[l], g->dfy[l] * dt_k * m.dv[l], inv_area);
+      }
+    }
+  }
+  // No-slip error left after the last iteration (reported; falls with N_s).
+  for (MarkerGroup* g : groups_) {
+    double e = 0;
+    for (std::size_t l = 0; l < g->m.size(); ++l)
+      e = std::max(e, std::hypot(g->m.u[l] - interpolate(u, g->su[l]), g->m.v[l] - interpolate(v, g->sv[l])));
+    g->slip_error = e;
+  }
+}
+
+void ImmersedBoundary::update_body(RigidBody& b, std::size_t index, const Field& u, const Field& v, double dt_k) {
+  const MarkerSet& m = b.group.m;
+  // Σ F_l ΔV_l and Σ (X_l − x_c) × F_l ΔV_l: the IBM force on the fluid.
+  double fx = 0, fy = 0, tz = 0;
+  for (std::size_t l = 0; l < m.size(); ++l) {
+    const double gx = m.fx[l] * m.dv[l], gy = m.fy[l] * m.dv[l];
+    fx += gx;
+    fy += gy;
+    tz += (m.x[l] - b.xc[0]) * gy - (m.y[l] - b.xc[1]) * gx;
+  }
+  // Internal-fluid momentum: measured for free bodies (Kempe & Fröhlich 2012), rigid otherwise.
+  const std::array<double, 3> internal =
+      b.motion == MotionKind::free ? b.internal_momentum(u, v) : b.rigid_internal_momentum();
+  if (!b.internal_ready) { b.internal_prev = internal; b.internal_ready = true; }
+  // Hydrodynamic load on the body over this substep (seed eq. 3.16–3.17).
+  const double Fx = -fx + (internal[0] - b.internal_prev[0]) / dt_k;
+  const double Fy = -fy + (internal[1] - b.internal_prev[1]) / dt_k;
+  const double Tz = -tz + (internal[2] - b.internal_prev[2]) / dt_k;
+  b.internal_prev = internal;
+  acc_[index][0] += dt_k * Fx;
+  acc_[index][1] += dt_k * Fy;
+  acc_[index][2] += dt_k * Tz;
+  if (b.motion != MotionKind::free) return;
+  // Newton–Euler for the free body over dt_k (Breugem 2012, eq. 14–15; Uhlmann 2005, eq. 17–18).
+  const FreeMotion& fm = b.free;
+  const double mass = fm.density_ratio * b.area, inertia = fm.density_ratio * b.polar;
+  const double F[2] = {Fx, Fy};
+  for (int d = 0; d < 2; ++d) {
+    if (!fm.translation[d]) continue;
+    const double u_old = b.uc[d];
+    b.uc[d] += dt_k * (F[d] + (fm.density_ratio - 1.0) * b.area * fm.gravity[d]) / mass;
+    b.xc[d] += 0.5 * dt_k * (u_old + b.uc[d]);  // trapezoidal, 2nd order in dt_k
+  }
+  if (fm.rotation) {
+    const double w_old = b.omega;
+    b.omega += dt_k * Tz / inertia;
+    b.theta += 0.5 * dt_k * (w_old + b.omega);
+  }
+}
+
+void ImmersedBoundary::apply(Field& u, Field& v, double dt_k, double t_k, int substep) {
+  if (!(dt_k > 0)) throw std::invalid_argument("IBM: substep length dt_k must be positive");
+  for (auto& b : bodies_) {
+    if (b->motion == MotionKind::prescribed) b->set_prescribed_state(t_k);  // target at the substep's end
+    b->place_markers();  // free bodies: at the previous substep level (explicit)
+  }
+  force_groups(u, v, dt_k, substep, t_k);
+  for (std::size_t i = 0; i < bodies_.size(); ++i) update_body(*bodies_[i], i, u, v, dt_k);
+  for (auto& s : surfaces_) {
+    const MarkerSet& m = s->group_.m;
+    for (std::size_t l = 0; l < m.size(); ++l) {
+      s->force_acc_[2 * l] += dt_k * m.fx[l] * m.dv[l];
+      s->force_acc_[2 * l + 1] += dt_k * m.fy[l] * m.dv[l];
+    }
+    s->acc_dt_ += dt_k;
+  }
+  acc_dt_ += dt_k;
+}
+
+double ImmersedBoundary::probe_dp(const Field& p) const {
+  if (opt_.dp_probes.size() != 4) return 0;
+  auto at = [&](double x, double y) {  // bilinear interpolation of the cell-centred pressure
+    const double r = x / grid_.dx - 0.5, q = y / grid_.dy - 0.5;
+    const int i = std::clamp(int(std::floor(r)), -1, grid_.nx - 1), j = std::clamp(int(std::floor(q)), -1, grid_.ny - 1);
+    const double a = r - i, b = q - j;
+    return (1 - a) * (1 - b) * p(i, j) + a * (1 - b) * p(i + 1, j) + (1 - a) * b * p(i, j + 1) + a * b * p(i + 1, j + 1);
+  };
+  return at(opt_.dp_probes[0], opt_.dp_probes[1]) - at(opt_.dp_probes[2], opt_.dp_probes[3]);
+}
+
+void ImmersedBoundary::end_step(const FlowView& flow) {
+  ++steps_;
+  const double w = acc_dt_ > 0 ? 1.0 / acc_dt_ : 0.0;
+  row_.clear();
+  row_.insert(row_.end(), {flow.t, double(flow.step), flow.dt});
+  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+    const RigidBody& b = *bodies_[i];
+    BodyLoad& L = loads_[i];
+    L.fx = acc_[i][0] * w;
+    L.fy = acc_[i][1] * w;
+    L.torque = acc_[i][2] * w;
+    const double q = 0.5 * b.reference_velocity * b.reference_velocity * b.reference_length;  // ½ρU²L, ρ_f = 1
+    L.cd = L.fx / q;
+    L.cl = L.fy / q;
+    acc_[i] = {0, 0, 0};
+    if (!std::isfinite(L.fx) || !std::isfinite(L.fy))
+      throw NumericalError("IBM: non-finite force on body '" + b.name + "' at step " + std::to_string(flow.step) + ", t = " + std::to_string(flow.t));
+    cd_series_[i].push_back(L.cd);
+    cl_series_[i].push_back(L.cl);
+    row_.insert(row_.end(), {b.xc[0], b.xc[1], b.theta, b.uc[0], b.uc[1], b.omega, L.fx, L.fy, L.torque, L.cd, L.cl});
+  }
+  for (auto& s : surfaces_) {
+    const double ws = s->acc_dt_ > 0 ? 1.0 / s->acc_dt_ : 0.0;
+    for (std::size_t k = 0; k < s->force_acc_.size(); ++k) s->force_step_[k] = s->force_acc_[k] * ws;
+    std::fill(s->force_acc_.begin(), s->force_acc_.end(), 0.0);
+    s->acc_dt_ = 0;
+  }
+  acc_dt_ = 0;
+  t_series_.push_back(flow.t);
+  const double slip = slip_error();
+  slip_max_run_ = std::max(slip_max_run_, slip);
+  row_.push_back(slip);
+  if (opt_.dp_probes.size() == 4) {
+    dp_last_ = probe_dp(flow.p);
+    dp_series_.push_back(dp_last_);
+    row_.push_back(dp_last_);
+  }
+  if (csv_.is_open()) csv_.row(row_);
+  else if (pending_rows_.size() < 100000) pending_rows_.push_back(row_);
+}
+
+void ImmersedBoundary::open_csv(const std::string& dir) {
+  if (csv_.is_open()) return;
+  std::vector<std::string> cols{"t", "step", "dt"};
+  for (const auto& b : bodies_)
+    for (const char* c : {"x", "y", "theta", "u", "v", "omega", "fx", "fy", "torque", "cd", "cl"}) cols.push_back(b->name + "_" + c);
+  cols.push_back("slip_error");
+  if (opt_.dp_probes.size() == 4) cols.push_back("dp");
+  std::filesystem::create_directories(dir);
+  csv_ = io::CsvWriter(std::filesystem::path(dir) / (opt_.csv_name + ".csv"), cols);
+  for (const auto& r : pending_rows_) csv_.row(r);
+  pending_rows_.clear();
+}
+
+void ImmersedBoundary::set_output_dir(const std::string& dir) {
+  open_csv(dir);
+  if (!vtp_.enabled()) vtp_ = io::PvdSeries(dir, opt_.vtp_name);
+}
+
+void ImmersedBoundary::write_output(const std::string& out_dir, int frame, const FlowView& flow) {
+  set_output_dir(out_dir);
+  std::vector<double> xy, vel, force, id;
+  std::vector<int> pairs;
+  int gi = 0;
+  for (const MarkerGroup* g : groups_) {
+    const MarkerSet& m = g->m;
+    const int base = int(xy.size() / 2);
+    for (int pr : m.line_pairs()) pairs.push_back(base + pr);
+    for (std::size_t l = 0; l < m.size(); ++l) {
+      xy.insert(xy.end(), {m.x[l], m.y[l]});
+      vel.insert(vel.end(), {m.u[l], m.v[l]});
+      force.insert(force.end(), {m.fx[l] * m.dv[l], m.fy[l] * m.dv[l]});  // F_l ΔV_l on the fluid, last substep
+      id.push_back(gi);
+    }
+    ++gi;
+  }
+  const auto path = vtp_.next_frame(".vtp");
+  io::write_vtp(path, xy, {{"velocity", 2, vel}, {"force_on_fluid", 2, force}, {"body", 1, id}}, flow.t, pairs);
+  vtp_.add(path, flow.t);
+}
+
+void ImmersedBoundary::add_summary(nlohmann::json& summary) const {
+  nlohmann::json bodies = nlohmann::json::object();
+  const double t_end = t_series_.empty() ? 0.0 : t_series_.back();
+  const double t_from = t_end * (1.0 - opt_.stats_window);
+  nlohmann::json& headline = summary["headline"];
+  for (std::size_t i = 0; i < bodies_.size(); ++i) {
+    const RigidBody& b = *bodies_[i];
+    const SeriesStats cd = series_stats(t_series_, cd_series_[i], t_from);
+    const SeriesStats cl = series_stats(t_series_, cl_series_[i], t_from);
+    const bool steady = cl.amplitude <= 1e-3 * std::max(std::fabs(cd.mean), 1e-12) &&
+                        cd.amplitude <= 1e-3 * std::max(std::fabs(cd.mean), 1e-12);
+    nlohmann::json j;
+    j["markers"] = b.group.m.size();
+    j["forcing_iterations"] = b.group.iterations;
+    j["motion"] = b.motion == MotionKind::fixed ? "fixed" : b.motion == MotionKind::prescribed ? "prescribed" : "free";
+    j["steady"] = steady;
+    j["cd"] = steady ? cd.last : cd.mean;
+    j["cl"] = steady ? cl.last : cl.mean;
+    j["cd_final"] = cd.last;
+    j["cl_final"] = cl.last;
+    j["cd_mean"] = cd.mean;
+    j["cd_std"] = cd.std;
+    j["cd_amplitude"] = cd.amplitude;
+    j["cl_mean"] = cl.mean;
+    j["cl_amplitude"] = cl.amplitude;
+    j["cl_frequency"] = cl.frequency;
+    j["strouhal"] = cl.frequency * b.reference_length / b.reference_velocity;
+    j["cd_std_over_mean"] = cd.mean != 0 ? cd.std / std::fabs(cd.mean) : 0.0;
+    j["stats_from_t"] = t_from;
+    j["position"] = {b.xc[0], b.xc[1]};
+    j["velocity"] = {b.uc[0], b.uc[1]};
+    j["angle"] = b.theta;
+    j["angular_velocity"] = b.omega;
+    j["speed"] = std::hypot(b.uc[0], b.uc[1]);
+    bodies[b.name] = j;
+    if (i == 0) {
+      headline["cd"] = j["cd"];
+      headline["cl"] = j["cl"];
+      if (!steady) { headline["cl_amplitude"] = cl.amplitude; headline["strouhal"] = j["strouhal"]; }
+      if (b.motion != MotionKind::fixed) headline["cd_std_over_mean"] = j["cd_std_over_mean"];
+      if (b.motion == MotionKind::free) headline["body_speed"] = j["speed"];
+    }
+  }
+  nlohmann::json ibm;
+  ibm["bodies"] = bodies;
+  ibm["slip_error_last"] = slip_error();
+  ibm["slip_error_max"] = slip_max_run_;
+  ibm["surfaces"] = surfaces_.size();
+  if (opt_.dp_probes.size() == 4) {
+    const SeriesStats dp = series_stats(t_series_, dp_series_, t_from);
+    ibm["dp"] = dp_last_;
+    ibm["dp_mean"] = dp.mean;
+    headline["dp"] = bodies_.empty() ? dp_last_ : (bodies.begin()->at("steady").get<bool>() ? dp_last_ : dp.mean);
+  }
+  summary["ibm"] = ibm;
+}
+
+double ImmersedBoundary::max_body_speed() const {
+  double s = 0;
+  for (const auto& b : bodies_) s = std::max(s, b->max_speed());
+  for (const auto& sf : surfaces_) {
+    const MarkerSet& m = sf->group_.m;
+    for (std::size_t l = 0; l < m.size(); ++l) s = std::max(s, std::hypot(m.u[l], m.v[l]));
+  }
+  return s;
+}
+
+}  // namespace fsi::fluid::ibm

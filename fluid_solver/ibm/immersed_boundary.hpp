@@ -1,0 +1,116 @@
+// The immersed-boundary forcing the flow solver calls inside every RK3 substep (forcing.hpp):
+// Uhlmann (2005) direct forcing with Breugem (2012) multi-direct forcing, for rigid bodies
+// (fixed, prescribed, free) and for deformable marker sets whose positions and velocities are
+// set from outside (the structure's surface in a coupled run).
+//
+// Per substep k, with dt_k = (α_k + β_k)Δt and u* the predicted velocity (seed eq. 3.18):
+//   place markers (prescribed: at t_k; free: at the previous substep level)
+//   F_l = 0;  repeat s = 1..N_s:   U_l = I u**,  ΔF_l = (U_p(X_l) − U_l)/dt_k,
+//                                  F_l += ΔF_l,  u** += dt_k S ΔF_l
+//   body load (seed eq. 3.16–3.17): F_h = −Σ F_l ΔV_l + d/dt ∫_Vp u dV,
+//                                   T_h = −Σ (X_l − x_c) × F_l ΔV_l + d/dt ∫_Vp r × u dV
+//   free bodies: ρ_r V_p (u_c^k − u_c^{k−1}) = dt_k F_h + dt_k (ρ_r − 1) V_p g   (Breugem 2012, eq. 14–15)
+// Everything is per unit ρ_f and nondimensional.
+#pragma once
+#include <memory>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <io/io.hpp>
+#include "fsi/fluid/forcing.hpp"
+#include "ibm/body.hpp"
+
+namespace fsi::fluid::ibm {
+
+// A numerical failure inside the IBM (non-finite velocity or force, body leaving the domain);
+// the participant maps it to exit code 3.
+class NumericalError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Options {
+  std::vector<double> dp_probes;            // x1, y1, x2, y2: reports Δp = p(x1,y1) − p(x2,y2)
+  std::string csv_name = "fluid_bodies";    // DIR/<csv_name>.csv
+  std::string vtp_name = "fluid_markers";   // DIR/<vtp_name>.pvd, frames in DIR/<vtp_name>/
+  double stats_window = 0.5;                // unsteady statistics over the last fraction of the run
+};
+
+// A deformable marker set driven from outside (the structure's surface, FSI issue).
+// API (docs/ibm.md): set_markers() before each fluid step (window) with positions X_l and
+// velocities U_l (nondimensional, interleaved x,y); after the step force_on_fluid_nd() holds the
+// per-marker force F_l ΔV_l exerted on the fluid, time-averaged over the step's RK3 substeps
+// (nondimensional, per unit depth, units ρ_f U0² L0). The load on the structure is its reaction.
+class DeformableSurface {
+ public:
+  DeformableSurface(std::string name, std::span<const double> xy_nd, std::span<const double> volume_nd,
+                    bool closed, int forcing_iterations);
+  const std::string& name() const { return name_; }
+  std::size_t size() const { return group_.m.size(); }
+  void set_markers(std::span<const double> xy_nd, std::span<const double> velocity_nd);
+  std::span<const double> force_on_fluid_nd() const { return force_step_; }
+  std::array<double, 2> total_force_on_fluid_nd() const;
+  double slip_error() const { return group_.slip_error; }
+  const MarkerSet& markers() const { return group_.m; }
+
+ private:
+  friend class ImmersedBoundary;
+  std::string name_;
+  MarkerGroup group_;
+  std::vector<double> force_acc_, force_step_;  // Σ_k dt_k F_l ΔV_l, and its step average
+  double acc_dt_ = 0;
+};
+
+struct BodyLoad {
+  double fx = 0, fy = 0, torque = 0;  // hydrodynamic load on the body, step average
+  double cd = 0, cl = 0;              // 2F/(ρ U² L)
+};
+
+class ImmersedBoundary final : public ImmersedForcing {
+ public:
+  ImmersedBoundary(const Grid& grid, Options options = {});
+
+  RigidBody& add_body(RigidBody body);  // geometry must already be built (build_geometry)
+  DeformableSurface& add_surface(std::unique_ptr<DeformableSurface> surface);
+  std::size_t body_count() const { return bodies_.size(); }
+  const RigidBody& body(std::size_t i) const { return *bodies_[i]; }
+  RigidBody& body(std::size_t i) { return *bodies_[i]; }
+  const BodyLoad& load(std::size_t i) const { return loads_[i]; }
+  double slip_error() const;  // max over all markers of |U_p − I u**| after the last forcing
+  void set_output_dir(const std::string& dir);
+
+  void apply(Field& u_star, Field& v_star, double dt_k, double t_k, int substep) override;
+  void end_step(const FlowView& flow) override;
+  void write_output(const std::string& out_dir, int frame, const FlowView& flow) override;
+  void add_summary(nlohmann::json& summary) const override;
+  double max_body_speed() const override;
+
+ private:
+  void force_groups(Field& u, Field& v, double dt_k, int substep, double t_k);
+  void update_body(RigidBody& b, std::size_t index, const Field& u, const Field& v, double dt_k);
+  double probe_dp(const Field& p) const;
+  void open_csv(const std::string& dir);
+
+  const Grid& grid_;
+  Options opt_;
+  std::vector<std::unique_ptr<RigidBody>> bodies_;
+  std::vector<std::unique_ptr<DeformableSurface>> surfaces_;
+  std::vector<MarkerGroup*> groups_;
+  std::vector<std::array<double, 3>> acc_;  // Σ_k dt_k (F_h, T_h) per body
+  double acc_dt_ = 0;
+  std::vector<BodyLoad> loads_;
+  // Time series for the summary.
+  std::vector<double> t_series_, dp_series_;
+  std::vector<std::vector<double>> cd_series_, cl_series_;
+  double dp_last_ = 0;
+  long steps_ = 0;
+  double slip_max_run_ = 0;
+  io::CsvWriter csv_;
+  std::vector<std::vector<double>> pending_rows_;
+  std::vector<double> row_;
+  io::PvdSeries vtp_;
+};
+
+}  // namespace fsi::fluid::ibm
