@@ -1,0 +1,1 @@
+# acceleration library (being written)

@@ -1,0 +1,1 @@
+fsi_add_gtest(test_mapping SOURCES test_mapping.cpp test_kdtree.cpp LIBS fsi::mapping)
