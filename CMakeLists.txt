@@ -20,6 +20,10 @@ option(FSI_NATIVE "Tune for the build machine (-march=native)" ON)
 option(FSI_SANITIZE "Build with address+undefined sanitizers" OFF)
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false positives inside Eigen's AVX-512 intrinsics with -march=native.
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
 if(FSI_NATIVE)
   add_compile_options(-march=native)
 endif()
