@@ -134,8 +134,9 @@ transport::Frame Coupler::next_from(PeerState& p, double timeout_s, const char* 
       p.queue.pop_front();
       m = &check(p, f);
       if (m->body_type() == wire::Body::MeshUpdate) {
+        const bool pending = p.mesh_pending;
         handle_mesh_update(p, *m);
-        continue;
+        if (!pending) continue;  // a re-mesh mid-run: keep waiting for the window output
       }
       win_wait_s_ += since(t0);
       return f;
@@ -352,7 +353,7 @@ void Coupler::handshake() {
     if (!p->mesh_pending) continue;
     const wire::Message* m = nullptr;
     transport::Frame f = next_from(*p, cfg_.handshake_timeout_s, "its MeshUpdate (it declared no mesh in its Hello)", m);
-    failure(p->name, std::string("participant '") + p->name + "' sent " + proto::body_name(m->body_type()) +
+    if (m->body_type() != wire::Body::MeshUpdate) failure(p->name, std::string("participant '") + p->name + "' sent " + proto::body_name(m->body_type()) +
                          " instead of its MeshUpdate (its Hello had no mesh)");
   }
   build_mappings();
@@ -514,7 +515,24 @@ void Coupler::finalize_all() {
 }
 
 void Coupler::abort_all(const CouplingFailure& f) {
-  for (PeerState* p : {&fluid_, &structure_}) {
+  // Participants whose Hello is still queued are told too: collect their identities.
+  std::vector<PeerState> strangers;
+  for (int i = 0; i < 4; ++i) {
+    auto r = router_->wait(std::chrono::milliseconds(25));
+    if (!r.message) continue;
+    if (by_identity(r.message->peer)) continue;
+    bool seen = false;
+    for (auto& s : strangers) seen |= s.identity == r.message->peer;
+    if (!seen) {
+      PeerState s;
+      s.identity = r.message->peer;
+      s.name = name_of_identity(s.identity);
+      strangers.push_back(std::move(s));
+    }
+  }
+  std::vector<PeerState*> all{&fluid_, &structure_};
+  for (auto& s : strangers) all.push_back(&s);
+  for (PeerState* p : all) {
     if (p->identity.empty() || p->finalized) continue;
     try {
       flatbuffers::FlatBufferBuilder b(512);

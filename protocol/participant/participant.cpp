@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -13,6 +14,11 @@ using Clock = std::chrono::steady_clock;
 static double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
+
+namespace {
+std::atomic<bool> g_stop{false};
+}
+void Participant::request_stop() noexcept { g_stop = true; }
 
 // A relative tolerance on "the window is complete": N sub-steps of dt summed in floating point.
 static constexpr double window_tolerance = 1e-9;
@@ -88,6 +94,7 @@ void Participant::send(wire::Body type, flatbuffers::Offset<void> body, flatbuff
 transport::Frame Participant::receive(double timeout_s, const char* what, const wire::Message*& out) {
   const auto t0 = Clock::now();
   for (;;) {
+    if (g_stop) fail(std::string("stopped by a signal while waiting for ") + what);
     const double left = timeout_s - seconds_since(t0);
     if (left <= 0) {
       std::ostringstream s;

@@ -91,6 +91,10 @@ class Participant {
   // Tell the coupler this participant failed (best effort, bounded); idempotent, never throws.
   void abort(const std::string& reason) noexcept;
 
+  // Async-signal-safe: makes every blocking wait of every Participant in this process fail
+  // promptly (call it from a SIGTERM/SIGINT handler).
+  static void request_stop() noexcept;
+
   unsigned window() const { return window_; }      // current window (0-based)
   unsigned iteration() const { return iteration_; }
   double time() const { return window_start_ + time_in_window_; }  // own units

@@ -107,7 +107,10 @@ int main(int argc, char** argv) {
     std::cerr << "fsi-dummy: --endpoint is required (a dummy only runs coupled)\n";
     return 2;
   }
-  std::signal(SIGTERM, [](int) { g_term = 1; });
+  std::signal(SIGTERM, [](int) {
+    g_term = 1;
+    fsi::Participant::request_stop();
+  });
   const auto t0 = std::chrono::steady_clock::now();
   const bool faulty = c.fault_participant == name;
   fsi::ParticipantOptions opt;

@@ -1,0 +1,407 @@
+#include "launcher.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include "scene/scene.hpp"
+
+namespace fs = std::filesystem;
+
+namespace fsi::launch {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// The structure participants by [structure].solver: adding one is one line.
+struct StructureSolver {
+  const char* solver;
+  const char* executable;  // in --bin-dir, or an absolute interpreter
+  const char* script;      // relative to --root, or nullptr
+};
+constexpr StructureSolver structure_solvers[] = {
+    {"peridynamics", "fsi-structure", nullptr},
+    {"beam", "fsi-beam", nullptr},
+    {"python-plate", "/usr/bin/python3", "structure_solver/python/plate_participant.py"},
+};
+
+const std::vector<std::string> known_tables = {"scene", "fluid", "structure", "coupling", "dummies"};
+
+std::vector<std::string> command(const Options& o, const std::string& exe, const char* script = nullptr) {
+  std::vector<std::string> argv;
+  argv.push_back(exe[0] == '/' ? exe : (fs::path(o.bin_dir) / exe).string());
+  if (script) argv.push_back((fs::path(o.root) / script).string());
+  return argv;
+}
+
+std::atomic<int> g_signal{0};
+
+struct Child {
+  ProcessSpec spec;
+  pid_t pid = -1;
+  int fd = -1;
+  std::string partial;
+  bool running = false;
+  int exit_code = 0, term_signal = 0;
+  double wall_s = 0, cpu_s = 0;
+  Clock::time_point started;
+  double exited_at = -1;  // seconds since the launch
+};
+
+void emit(const std::string& name, const std::string& line) {
+  std::string s = "[" + name + "] " + line + "\n";
+  (void)!::write(STDOUT_FILENO, s.data(), s.size());
+}
+
+void drain(Child& c, bool final) {
+  if (c.fd < 0) return;
+  char buf[65536];
+  for (;;) {
+    ssize_t n = ::read(c.fd, buf, sizeof buf);
+    if (n > 0) {
+      c.partial.append(buf, std::size_t(n));
+      std::size_t pos;
+      while ((pos = c.partial.find('\n')) != std::string::npos) {
+        emit(c.spec.name, c.partial.substr(0, pos));
+        c.partial.erase(0, pos + 1);
+      }
+      continue;
+    }
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {  // EOF
+      ::close(c.fd);
+      c.fd = -1;
+      break;
+    }
+    if (!final) break;
+    if (errno == EAGAIN) break;
+  }
+  if ((final || c.fd < 0) && !c.partial.empty()) {
+    emit(c.spec.name, c.partial);
+    c.partial.clear();
+  }
+}
+
+void start(Child& c, const std::string& out_dir) {
+  int p[2];
+  if (::pipe(p) != 0) throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  std::vector<char*> argv;
+  for (auto& a : c.spec.argv) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t parent = ::getpid();
+  pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::setpgid(0, 0);                    // own process group: TERM/KILL reach its children too
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);  // no orphan if the launcher itself is killed
+    if (::getppid() != parent) ::_exit(127);
+    ::dup2(p[1], STDOUT_FILENO);
+    ::dup2(p[1], STDERR_FILENO);
+    ::close(p[0]);
+    ::close(p[1]);
+    ::execv(argv[0], argv.data());
+    std::fprintf(stderr, "cannot execute %s: %s\n", argv[0], std::strerror(errno));
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);
+  ::close(p[1]);
+  ::fcntl(p[0], F_SETFL, ::fcntl(p[0], F_GETFL) | O_NONBLOCK);
+  c.pid = pid;
+  c.fd = p[0];
+  c.running = true;
+  c.started = Clock::now();
+  (void)out_dir;
+}
+
+// Reap whatever exited; wait4 gives each child's CPU time.
+void reap(std::vector<Child>& cs, Clock::time_point t0) {
+  for (;;) {
+    int status = 0;
+    rusage ru{};
+    pid_t pid = ::wait4(-1, &status, WNOHANG, &ru);
+    if (pid <= 0) return;
+    for (auto& c : cs) {
+      if (c.pid != pid) continue;
+      c.running = false;
+      c.wall_s = since(c.started);
+      c.cpu_s = double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+      c.exited_at = since(t0);
+      if (WIFEXITED(status)) c.exit_code = WEXITSTATUS(status);
+      if (WIFSIGNALED(status)) c.term_signal = WTERMSIG(status), c.exit_code = 128 + c.term_signal;
+      drain(c, true);
+    }
+  }
+}
+
+void signal_all(std::vector<Child>& cs, int sig) {
+  for (auto& c : cs)
+    if (c.running) ::kill(-c.pid, sig);
+}
+
+bool any_running(const std::vector<Child>& cs) {
+  for (auto& c : cs)
+    if (c.running) return true;
+  return false;
+}
+
+void pump(std::vector<Child>& cs, int timeout_ms) {
+  std::vector<pollfd> fds;
+  for (auto& c : cs)
+    if (c.fd >= 0) fds.push_back({c.fd, POLLIN, 0});
+  if (fds.empty()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+    return;
+  }
+  ::poll(fds.data(), fds.size(), timeout_ms);
+  for (auto& c : cs) drain(c, false);
+}
+
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream f(p);
+  if (!f) return nullptr;
+  try {
+    return nlohmann::json::parse(f);
+  } catch (...) {
+    return nullptr;
+  }
+}
+
+void write_json_atomic(const fs::path& p, const nlohmann::json& j) {
+  const fs::path tmp = p.string() + ".tmp";
+  std::ofstream(tmp) << j.dump(2) << "\n";
+  fs::rename(tmp, p);
+}
+
+std::string describe_exit(const Child& c) {
+  if (c.term_signal) return "killed by signal " + std::to_string(c.term_signal) + " (" + strsignal(c.term_signal) + ")";
+  return "exited with code " + std::to_string(c.exit_code);
+}
+
+}  // namespace
+
+Plan plan(const Options& o) {
+  Plan p;
+  p.scene_file = fs::absolute(o.scene).string();
+  auto scene = scene::Scene::load(o.scene);
+  auto root = scene.root();
+  std::map<std::string, std::optional<scene::Table>> t;
+  for (auto& k : known_tables) t[k] = root.sub_opt(k);
+  root.finish();  // an unknown top-level table is refused here (file:line: key)
+  p.scene_name = fs::path(o.scene).stem().string();
+  if (t["scene"]) {
+    p.scene_name = t["scene"]->string_or("name", p.scene_name);
+    (void)t["scene"]->string_or("description", "");
+    t["scene"]->finish();
+  }
+  p.out_dir = fs::absolute(o.out.empty() ? fs::path(o.root) / "runs" / p.scene_name : fs::path(o.out)).lexically_normal().string();
+  auto add = [&](const std::string& name, std::vector<std::string> argv, bool coupled) {
+    argv.insert(argv.end(), {"--scene", p.scene_file, "--out", p.out_dir, "--name", name});
+    p.processes.push_back({name, std::move(argv), coupled});
+  };
+  auto structure_cmd = [&]() {
+    std::string solver = t["structure"]->string_or("solver", "peridynamics", [] {
+      std::vector<std::string> v;
+      for (auto& s : structure_solvers) v.push_back(s.solver);
+      return v;
+    }());
+    for (auto& s : structure_solvers)
+      if (solver == s.solver) return command(o, s.executable, s.script);
+    throw std::logic_error("unreachable");
+  };
+  std::string fluid_name = "fluid", structure_name = "structure";
+  if (t["coupling"]) {  // the names the coupler expects (the coupler validates the rest)
+    fluid_name = t["coupling"]->string_or("fluid", fluid_name);
+    structure_name = t["coupling"]->string_or("structure", structure_name);
+  }
+  if (t["dummies"]) {
+    if (!t["coupling"]) root.fail("dummies", "a [dummies] scene needs a [coupling] table");
+    p.has_coupler = true;
+    add("coupler", command(o, "fsi-coupler"), false);
+    auto d1 = command(o, "fsi-dummy"), d2 = command(o, "fsi-dummy");
+    d1.insert(d1.end(), {"--role", "fluid"});
+    d2.insert(d2.end(), {"--role", "structure"});
+    add(fluid_name, d1, true);
+    add(structure_name, d2, true);
+  } else if (t["coupling"]) {
+    if (!t["fluid"] || !t["structure"]) root.fail("coupling", "a coupled scene needs both a [fluid] and a [structure] table");
+    p.has_coupler = true;
+    add("coupler", command(o, "fsi-coupler"), false);
+    add(fluid_name, command(o, "fsi-fluid"), true);
+    add(structure_name, structure_cmd(), true);
+  } else if (t["fluid"] && t["structure"]) {
+    root.fail("structure", "a scene with [fluid] and [structure] needs a [coupling] table to couple them");
+  } else if (t["fluid"]) {
+    add("fluid", command(o, "fsi-fluid"), false);
+  } else if (t["structure"]) {
+    add("structure", structure_cmd(), false);
+  } else {
+    root.fail("scene", "nothing to run: the scene has none of [fluid], [structure], [coupling]+[dummies]");
+  }
+  for (auto& ps : p.processes)
+    if (::access(ps.argv[0].c_str(), X_OK) != 0)
+      throw std::runtime_error("'" + ps.name + "' needs " + ps.argv[0] + ", which is not an executable (is it built? ./fsi build)");
+  return p;
+}
+
+int run(const Plan& p, const Options& o) {
+  const auto t0 = Clock::now();
+  fs::create_directories(p.out_dir);
+  fs::remove(fs::path(p.out_dir) / "coupler.endpoint");
+  fs::remove(fs::path(p.out_dir) / "summary.json");
+  for (auto& ps : p.processes) fs::remove(fs::path(p.out_dir) / (ps.name + ".summary.json"));
+
+  nlohmann::json summary{{"scene", p.scene_name}, {"scene_file", p.scene_file}, {"out_dir", p.out_dir}};
+  std::vector<Child> cs;
+  for (auto& ps : p.processes) {
+    Child c;
+    c.spec = ps;
+    cs.push_back(std::move(c));
+  }
+
+  // 1. every process validates its sections before anything starts
+  for (auto& c : cs) {
+    std::vector<Child> one(1);
+    one[0].spec = c.spec;
+    one[0].spec.argv.push_back("--check");
+    start(one[0], p.out_dir);
+    while (any_running(one)) {
+      pump(one, 50);
+      reap(one, t0);
+    }
+    if (one[0].exit_code != 0) {
+      const std::string err = "'" + c.spec.name + "' refused the scene (" + describe_exit(one[0]) + ")";
+      std::cerr << "fsi-launch: " << err << "\n";
+      summary["status"] = "invalid";
+      summary["error"] = err;
+      summary["culprit"] = c.spec.name;
+      summary["wall_time_s"] = since(t0);
+      write_json_atomic(fs::path(p.out_dir) / "summary.json", summary);
+      return one[0].exit_code == 2 ? 2 : 2;
+    }
+  }
+
+  std::signal(SIGINT, [](int s) { g_signal = s; });
+  std::signal(SIGTERM, [](int s) { g_signal = s; });
+  std::string error, culprit;
+  int failed_index = -1;
+  double failed_at = -1, termed_at = -1;
+  bool killed = false;
+  auto fail_now = [&](const std::string& e, const std::string& who) {
+    if (failed_at < 0) failed_at = since(t0), error = e, culprit = who;
+  };
+
+  // 2. the coupler first; it publishes its bound endpoint atomically
+  std::string endpoint;
+  std::size_t next = 0;
+  if (p.has_coupler) {
+    start(cs[0], p.out_dir);
+    next = 1;
+    const fs::path ep = fs::path(p.out_dir) / "coupler.endpoint";
+    while (endpoint.empty()) {
+      pump(cs, 20);
+      reap(cs, t0);
+      if (fs::exists(ep)) {
+        std::ifstream f(ep);
+        std::getline(f, endpoint);
+      }
+      if (!cs[0].running) {
+        fail_now("the coupler " + describe_exit(cs[0]) + " before publishing its endpoint", "coupler");
+        break;
+      }
+      if (since(t0) > 30) {
+        fail_now("the coupler did not publish its endpoint within 30 s", "coupler");
+        break;
+      }
+      if (g_signal) break;
+    }
+  }
+  if (failed_at < 0 && !g_signal)
+    for (; next < cs.size(); ++next) {
+      if (cs[next].spec.coupled) cs[next].spec.argv.insert(cs[next].spec.argv.end(), {"--endpoint", endpoint});
+      start(cs[next], p.out_dir);
+    }
+
+  // 3. supervise: the first failure gives the others `grace_s` to stop on their own
+  //    (the coupler names the culprit), then TERM, then KILL
+  while (any_running(cs)) {
+    pump(cs, 50);
+    reap(cs, t0);
+    for (std::size_t i = 0; i < cs.size(); ++i)
+      if (!cs[i].running && cs[i].pid > 0 && cs[i].exit_code != 0 && failed_index < 0) {
+        failed_index = int(i);
+        fail_now("'" + cs[i].spec.name + "' " + describe_exit(cs[i]), cs[i].spec.name);
+      }
+    if (g_signal && failed_at < 0) fail_now(std::string("fsi-launch interrupted by ") + strsignal(g_signal), "fsi-launch");
+    if (o.timeout_s > 0 && since(t0) > o.timeout_s && failed_at < 0)
+      fail_now("the run exceeded --timeout " + std::to_string(o.timeout_s) + " s", "fsi-launch");
+    const double now = since(t0);
+    if (failed_at >= 0 && termed_at < 0 && (now - failed_at > o.grace_s || g_signal || culprit == "fsi-launch")) {
+      signal_all(cs, SIGTERM);
+      termed_at = now;
+    }
+    if (termed_at >= 0 && !killed && now - termed_at > o.kill_after_s) {
+      signal_all(cs, SIGKILL);
+      killed = true;
+    }
+  }
+  for (auto& c : cs) drain(c, true);
+
+  // 4. summary.json: merge the part summaries, lift headline keys, name the root failure
+  nlohmann::json procs = nlohmann::json::object(), parts = nlohmann::json::object();
+  for (auto& c : cs) {
+    nlohmann::json pj{{"exit_code", c.exit_code}, {"wall_time_s", c.wall_s}, {"cpu_time_s", c.cpu_s}};
+    if (c.term_signal) pj["signal"] = c.term_signal;
+    if (c.pid < 0) pj["started"] = false;
+    procs[c.spec.name] = pj;
+    auto part = read_json(fs::path(p.out_dir) / (c.spec.name + ".summary.json"));
+    if (!part.is_null()) {
+      parts[c.spec.name] = part;
+      if (part.contains("headline") && part["headline"].is_object())
+        for (auto& [k, v] : part["headline"].items()) summary[k] = v;
+    }
+  }
+  summary["processes"] = procs;
+  summary["participants"] = parts;
+  if (parts.contains("coupler") && parts["coupler"].contains("windows_done"))
+    summary["windows_done"] = parts["coupler"]["windows_done"];
+  // the coupler knows who started it when a coupling failed
+  if (failed_at >= 0 && parts.contains("coupler") && parts["coupler"].value("status", "") == "failed" &&
+      parts["coupler"].contains("culprit") && parts["coupler"]["culprit"] != "coupler" && culprit != "fsi-launch") {
+    culprit = parts["coupler"]["culprit"];
+    error = "'" + culprit + "' failed: " + parts["coupler"].value("error", "");
+  } else if (failed_index >= 0 && parts.contains(culprit) && parts[culprit].contains("error")) {
+    error = "'" + culprit + "' " + describe_exit(cs[std::size_t(failed_index)]) + ": " + parts[culprit]["error"].get<std::string>();
+  }
+  const bool ok = failed_at < 0;
+  summary["status"] = ok ? "ok" : "failed";
+  summary["error"] = ok ? nlohmann::json(nullptr) : nlohmann::json(error);
+  if (!ok) summary["culprit"] = culprit;
+  summary["wall_time_s"] = since(t0);
+  write_json_atomic(fs::path(p.out_dir) / "summary.json", summary);
+  if (ok) {
+    std::cerr << "fsi-launch: ok (" << summary["wall_time_s"].get<double>() << " s), " << p.out_dir << "/summary.json\n";
+    return 0;
+  }
+  std::cerr << "fsi-launch: FAILED: " << error << "\n";
+  for (auto& c : cs)
+    if (c.spec.name == culprit && c.exit_code > 0 && c.exit_code < 5) return c.exit_code;
+  return 1;
+}
+
+}  // namespace fsi::launch

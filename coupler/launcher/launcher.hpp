@@ -1,0 +1,38 @@
+// fsi-launch: validates a scene, starts the processes it needs (each in its own process group),
+// prefixes their output with [name], ends all on the first failure (TERM, then KILL), and
+// writes DIR/summary.json (conventions.md) — also after a failure, naming the culprit.
+#pragma once
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <vector>
+
+namespace fsi::launch {
+
+struct ProcessSpec {
+  std::string name;
+  std::vector<std::string> argv;  // argv[0] is the executable path
+  bool coupled = false;           // gets --endpoint once the coupler published it
+};
+
+struct Plan {
+  std::string scene_name, scene_file, out_dir;
+  bool has_coupler = false;
+  std::vector<ProcessSpec> processes;  // the coupler first if any
+};
+
+struct Options {
+  std::string scene, out, bin_dir, root;
+  double timeout_s = 0;        // 0: none
+  double grace_s = 2.0;        // after a failure, time the others get to stop on their own
+  double kill_after_s = 3.0;   // after TERM, time before KILL
+};
+
+// Reads the scene's top-level tables and picks the processes (throws scene::SceneError, or
+// std::runtime_error for a missing executable).
+Plan plan(const Options& o);
+
+// Runs the plan; returns the launcher's exit code.
+int run(const Plan& p, const Options& o);
+
+}  // namespace fsi::launch
