@@ -270,11 +270,14 @@ void Coupler::handshake() {
       if (claimed == structure_.name && structure_.identity.empty()) structure_.identity = id;
       failure(claimed, e.what());
     }
-    if (m->body_type() != wire::Body::Hello)
+    if (m->body_type() != wire::Body::Hello) {
+      strangers_.push_back(id);
       failure(claimed, std::string("participant '") + claimed + "' sent " + proto::body_name(m->body_type()) + " before its Hello");
+    }
     const auto* h = m->body_as_Hello();
     const std::string name = h->name() ? h->name()->str() : "";
     PeerState* p = name == fluid_.name ? &fluid_ : name == structure_.name ? &structure_ : nullptr;
+    if (!p || p->hello) strangers_.push_back(id);
     if (!p)
       failure(name, "unknown participant '" + name + "': the scene's [coupling] expects '" + fluid_.name + "' (fluid) and '" +
                         structure_.name + "' (structure)");
@@ -517,6 +520,12 @@ void Coupler::finalize_all() {
 void Coupler::abort_all(const CouplingFailure& f) {
   // Participants whose Hello is still queued are told too: collect their identities.
   std::vector<PeerState> strangers;
+  for (auto& id : strangers_) {
+    PeerState s;
+    s.identity = id;
+    s.name = name_of_identity(id);
+    strangers.push_back(std::move(s));
+  }
   for (int i = 0; i < 4; ++i) {
     auto r = router_->wait(std::chrono::milliseconds(25));
     if (!r.message) continue;

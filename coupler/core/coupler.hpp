@@ -106,7 +106,7 @@ class Coupler final : private Exchange {
   std::ofstream csv_;
   std::chrono::steady_clock::time_point t_start_;
   std::string status_ = "not started", error_, culprit_;
-  bool disconnect_suspect_ = false;
+  std::vector<std::string> strangers_;  // refused connections, told why at the abort
 };
 
 }  // namespace fsi::coupler

@@ -1,0 +1,304 @@
+// Integration tests over loopback tcp with real processes: fsi-launch, fsi-coupler, fsi-dummy.
+// The dummies check their inputs against analytic values themselves (to 1e-12) and report the
+// largest relative error in their summaries; faults are injected through [dummies.fault].
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+const std::string bin = FSI_BIN_DIR;
+
+std::string base_scene(const std::string& scheme = "explicit-serial", int windows = 12, double timeout = 5) {
+  std::ostringstream s;
+  s << "[scene]\nname = \"dummies-test\"\n\n[coupling]\nscheme = \"" << scheme << "\"\nwindows = " << windows
+    << "\nwindow_timeout_s = " << timeout << "\nhandshake_timeout_s = 20\n\n"
+    << "[dummies]\npoints = 8\nspacing_m = 1.0e-3\nnode_volume_m3 = 5.0e-10\ndepth_m = 1.0e-3\nfluid_dt = 3.0e-3\n"
+    << "structure_dt_s = 1.5e-4\nlength_m = 1.0e-2\nvelocity_m_s = 2.0e-2\ndensity_kg_m3 = 1000.0\n";
+  return s.str();
+}
+
+std::string with_fault(std::string scene, const std::string& who, const std::string& mode, int window = 3) {
+  return scene + "\n[dummies.fault]\nparticipant = \"" + who + "\"\nmode = \"" + mode + "\"\nwindow = " + std::to_string(window) + "\n";
+}
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path = fs::temp_directory_path() / ("fsi-it-" + std::string(info->name()) + "-" + std::to_string(::getpid()));
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() {
+    if (!::testing::Test::HasFailure()) fs::remove_all(path);
+  }
+};
+
+struct Result {
+  int code = -1;
+  std::string output;
+  json summary;
+  double seconds = 0;
+};
+
+Result launch(const TempDir& d, const std::string& scene_text, const std::string& extra = "") {
+  const fs::path scene = d.path / "scene.toml", out = d.path / "out", log = d.path / "launch.log";
+  std::ofstream(scene) << scene_text;
+  const std::string cmd = bin + "/fsi-launch " + scene.string() + " --out " + out.string() + " --bin-dir " + bin + " " + extra +
+                          " > " + log.string() + " 2>&1";
+  const auto t0 = std::chrono::steady_clock::now();
+  int st = std::system(cmd.c_str());
+  Result r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream l(log);
+  r.output.assign(std::istreambuf_iterator<char>(l), {});
+  std::ifstream s(out / "summary.json");
+  if (s) r.summary = json::parse(s);
+  return r;
+}
+
+// Processes whose command line mentions `needle` (the process table check).
+std::vector<std::string> processes_mentioning(const std::string& needle) {
+  std::vector<std::string> found;
+  for (auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename();
+    if (pid.find_first_not_of("0123456789") != std::string::npos || pid == std::to_string(::getpid())) continue;
+    std::ifstream f(e.path() / "cmdline");
+    std::string cmd((std::istreambuf_iterator<char>(f)), {});
+    for (auto& c : cmd)
+      if (c == '\0') c = ' ';
+    if (cmd.find(needle) != std::string::npos && cmd.find("fsi-") != std::string::npos) found.push_back(pid + ": " + cmd);
+  }
+  return found;
+}
+
+pid_t spawn(const std::vector<std::string>& args, const fs::path& log) {
+  pid_t pid = ::fork();
+  if (pid == 0) {
+    int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Wait for `pid` up to `timeout_s`; returns the exit code, or -1 (then kills it).
+int wait_for(pid_t pid, double timeout_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    int st = 0;
+    if (::waitpid(pid, &st, WNOHANG) == pid) return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > timeout_s) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &st, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  return {std::istreambuf_iterator<char>(f), {}};
+}
+
+}  // namespace
+
+TEST(Dummies, SerialRunIsExactAfterNWindows) {
+  TempDir d;
+  auto r = launch(d, base_scene("explicit-serial", 12));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.summary["status"], "ok");
+  EXPECT_EQ(r.summary["scene"], "dummies-test");
+  EXPECT_EQ(r.summary["windows_done"], 12);
+  EXPECT_EQ(r.summary["fluid_windows"], 12);
+  EXPECT_EQ(r.summary["structure_windows"], 12);
+  EXPECT_LT(r.summary["fluid_max_rel_error"].get<double>(), 1e-12);
+  EXPECT_LT(r.summary["structure_max_rel_error"].get<double>(), 1e-12);
+  EXPECT_EQ(r.summary["participants"]["structure"]["steps"], 12 * 10);  // N = 1.5e-3 s / 1.5e-4 s
+  for (auto name : {"coupler", "fluid", "structure"}) {
+    EXPECT_EQ(r.summary["processes"][name]["exit_code"], 0) << name;
+    EXPECT_GE(r.summary["processes"][name]["cpu_time_s"].get<double>(), 0.0);
+  }
+  // coupling.csv: one row per window; the last force is the analytic reaction on node 8:
+  // |F| = A (k+1) rho U0^2 L0 depth sqrt(8^2 + 1) with A = 0.5, k = 11
+  std::ifstream csv(d.path / "out" / "coupling.csv");
+  std::string line, last;
+  int rows = -1;
+  while (std::getline(csv, line)) ++rows, last = line;
+  EXPECT_EQ(rows, 12);
+  std::vector<double> cols;
+  std::stringstream ls(last);
+  for (std::string c; std::getline(ls, c, ',');) cols.push_back(std::stod(c));
+  ASSERT_EQ(cols.size(), 7u);
+  EXPECT_NEAR(cols[1], 12 * 1.5e-3, 1e-15);
+  const double F = 0.5 * 12 * 1000 * 4e-4 * 1e-2 * 1e-3 * std::sqrt(65.0);
+  EXPECT_NEAR(cols[3], F, 1e-9 * F);
+  const double u = 1e-3 * 12 * 1.5e-3 * std::sqrt(65.0);  // R t sqrt(8^2 + 1)
+  EXPECT_NEAR(cols[4], u, 1e-9 * u);
+}
+
+TEST(Dummies, ParallelRunIsExact) {
+  TempDir d;
+  auto r = launch(d, base_scene("explicit-parallel", 9));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.summary["windows_done"], 9);
+  EXPECT_LT(r.summary["fluid_max_rel_error"].get<double>(), 1e-12);
+  EXPECT_LT(r.summary["structure_max_rel_error"].get<double>(), 1e-12);
+}
+
+TEST(Dummies, FluidBuildsItsMarkersFromThePeerMesh) {
+  TempDir d;
+  std::string s = base_scene();
+  s.replace(s.find("points = 8"), 10, "points = 8\nfluid_mesh = \"from-peer\"");
+  auto r = launch(d, s);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_LT(r.summary["fluid_max_rel_error"].get<double>(), 1e-12);  // includes the received mesh / L0
+}
+
+TEST(Dummies, NonIntegerDtRatioIsRefused) {
+  TempDir d;
+  std::string s = base_scene();
+  s.replace(s.find("structure_dt_s = 1.5e-4"), 23, "structure_dt_s = 1.4e-4");
+  auto r = launch(d, s);
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.summary["status"], "failed");
+  EXPECT_EQ(r.summary["culprit"], "structure");
+  EXPECT_NE(r.summary["error"].get<std::string>().find("does not divide the window"), std::string::npos) << r.summary.dump(1);
+}
+
+TEST(Dummies, WrongDtIsRefused) {
+  TempDir d;
+  auto r = launch(d, with_fault(base_scene(), "structure", "wrong-dt"));
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.summary["culprit"], "structure");
+  EXPECT_NE(r.summary["error"].get<std::string>().find("advanced window 3 in 20 steps"), std::string::npos) << r.summary.dump(1);
+  EXPECT_EQ(r.summary["windows_done"], 3);
+}
+
+TEST(Dummies, WrongSchemaVersionIsRefused) {
+  TempDir d;
+  auto r = launch(d, with_fault(base_scene(), "fluid", "wrong-version"));
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.summary["culprit"], "fluid");
+  EXPECT_NE(r.summary["error"].get<std::string>().find("schema version 2"), std::string::npos) << r.summary.dump(1);
+  EXPECT_LT(r.seconds, 10);
+}
+
+TEST(Dummies, WrongMeshLengthIsRefused) {
+  TempDir d;
+  auto r = launch(d, with_fault(base_scene(), "fluid", "wrong-length", 2));
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.summary["culprit"], "fluid");
+  EXPECT_NE(r.summary["error"].get<std::string>().find("marker_forces has 7 values, the mesh declared at the handshake has 8"),
+            std::string::npos)
+      << r.summary.dump(1);
+}
+
+TEST(Dummies, NonFiniteDataIsRefused) {
+  TempDir d;
+  auto r = launch(d, with_fault(base_scene(), "structure", "nan", 1));
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.summary["error"].get<std::string>().find("displacements[0].x = nan is not finite"), std::string::npos)
+      << r.summary.dump(1);
+}
+
+TEST(Dummies, ParticipantErrorStopsTheOthersNamingIt) {
+  TempDir d;
+  auto r = launch(d, with_fault(base_scene(), "structure", "error", 4));
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.summary["status"], "failed");
+  EXPECT_EQ(r.summary["culprit"], "structure");
+  EXPECT_NE(r.summary["error"].get<std::string>().find("dummy fault injected at window 4"), std::string::npos);
+  EXPECT_NE(r.summary["participants"]["fluid"]["error"].get<std::string>().find("participant 'structure' failed"), std::string::npos);
+  EXPECT_EQ(r.summary["processes"]["fluid"]["exit_code"], 4);
+  EXPECT_EQ(r.summary["processes"]["coupler"]["exit_code"], 4);
+  EXPECT_TRUE(processes_mentioning(d.path.string()).empty());
+}
+
+TEST(Dummies, StuckParticipantHitsTheWindowTimeout) {
+  TempDir d;
+  auto r = launch(d, with_fault(base_scene("explicit-serial", 12, /*timeout=*/1.0), "fluid", "hang", 2), "--grace 1");
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.summary["culprit"], "fluid");
+  EXPECT_NE(r.summary["error"].get<std::string>().find("sent nothing for 1 s"), std::string::npos) << r.summary.dump(1);
+  EXPECT_TRUE(processes_mentioning(d.path.string()).empty());
+}
+
+TEST(Dummies, SigkillMakesTheOthersExitNamingTheDead) {
+  // Started by hand (no launcher that would TERM them): the coupler and the fluid must exit by
+  // themselves, non-zero, within the heartbeat timeout, naming 'structure'.
+  TempDir d;
+  const fs::path scene = d.path / "scene.toml", out = d.path / "out";
+  std::ofstream(scene) << with_fault(base_scene("explicit-serial", 1000, 30), "structure", "sigkill", 5);
+  fs::create_directories(out);
+  pid_t c = spawn({bin + "/fsi-coupler", "--scene", scene, "--out", out}, d.path / "coupler.log");
+  const fs::path ep = out / "coupler.endpoint";
+  for (int i = 0; i < 500 && !fs::exists(ep); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_TRUE(fs::exists(ep));
+  std::string endpoint;
+  std::getline(std::ifstream(ep) >> std::ws, endpoint);
+  pid_t f = spawn({bin + "/fsi-dummy", "--scene", scene, "--out", out, "--endpoint", endpoint, "--name", "fluid"}, d.path / "fluid.log");
+  pid_t s = spawn({bin + "/fsi-dummy", "--scene", scene, "--out", out, "--endpoint", endpoint, "--name", "structure"},
+                  d.path / "structure.log");
+  EXPECT_EQ(wait_for(s, 20), 128 + SIGKILL);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int cc = wait_for(c, 5), fc = wait_for(f, 5);
+  const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(cc, 4) << slurp(d.path / "coupler.log");
+  EXPECT_EQ(fc, 4) << slurp(d.path / "fluid.log");
+  EXPECT_LT(dt, 3.0);  // heartbeat timeout 1 s (default)
+  EXPECT_NE(slurp(d.path / "coupler.log").find("participant 'structure'"), std::string::npos);
+  EXPECT_NE(slurp(d.path / "fluid.log").find("participant 'structure' failed"), std::string::npos);
+  auto cs = json::parse(std::ifstream(out / "coupler.summary.json"));
+  EXPECT_EQ(cs["culprit"], "structure");
+  EXPECT_EQ(cs["windows_done"], 5);
+}
+
+TEST(Dummies, SigkillThroughTheLauncherLeavesNoProcess) {
+  TempDir d;
+  auto r = launch(d, with_fault(base_scene("explicit-serial", 1000, 30), "fluid", "sigkill", 3));
+  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.summary["culprit"], "fluid");
+  EXPECT_EQ(r.summary["processes"]["fluid"]["signal"], SIGKILL);
+  EXPECT_LT(r.seconds, 10);
+  EXPECT_TRUE(processes_mentioning(d.path.string()).empty());
+}
+
+TEST(Dummies, BadSceneIsRefusedBeforeAnythingStarts) {
+  TempDir d;
+  std::string s = base_scene();
+  s.replace(s.find("points = 8"), 10, "pointz = 8");
+  auto r = launch(d, s);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.summary["status"], "invalid");
+  EXPECT_NE(r.output.find("dummies.pointz"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d.path / "out" / "coupler.endpoint"));
+}
+
+TEST(Dummies, UnknownTopLevelTableIsRefused) {
+  TempDir d;
+  auto r = launch(d, base_scene() + "\n[fluidd]\nx = 1\n");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("fluidd"), std::string::npos) << r.output;
+}
