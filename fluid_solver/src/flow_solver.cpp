@@ -61,7 +61,7 @@ FlowSolver::FlowSolver(const FlowConfig& config)
 // The single switch over the side kinds. Order: (1) the boundary-normal faces (u at west/east,
 // v at south/north) from the interior, (2) the outflow flux correction, (3) tangential ghosts of
 // the x sides, then (4) those of the y sides over the full width (so corners come out consistent).
-void FlowSolver::fill_ghosts(Field& u, Field& v, double t, double dt_k) const {
+void FlowSolver::fill_ghosts(Field& u, Field& v, double t, double dt_k, bool normal_faces) const {
   const Grid& g = grid_;
   const int nx = g.nx, ny = g.ny;
   const auto& B = cfg_.bc;
@@ -97,7 +97,7 @@ void FlowSolver::fill_ghosts(Field& u, Field& v, double t, double dt_k) const {
       case BcKind::free_slip: u(-1, j) = 0.0; break;
       case BcKind::inflow: u(-1, j) = W.inflow_speed(y); break;
       case BcKind::outflow:
-        u(-1, j) = W.outflow == OutflowKind::convective ? -convective(W, -u(-1, j), -u(0, j), g.dx) : u(0, j);
+        if (normal_faces) u(-1, j) = W.outflow == OutflowKind::convective ? -convective(W, -u(-1, j), -u(0, j), g.dx) : u(0, j);
         break;
     }
     switch (E.kind) {
@@ -106,7 +106,7 @@ void FlowSolver::fill_ghosts(Field& u, Field& v, double t, double dt_k) const {
       case BcKind::free_slip: u(nx - 1, j) = 0.0; break;
       case BcKind::inflow: u(nx - 1, j) = -E.inflow_speed(y); break;
       case BcKind::outflow:
-        u(nx - 1, j) = E.outflow == OutflowKind::convective ? convective(E, u(nx - 1, j), u(nx - 2, j), g.dx)
+        if (normal_faces) u(nx - 1, j) = E.outflow == OutflowKind::convective ? convective(E, u(nx - 1, j), u(nx - 2, j), g.dx)
                                                              : u(nx - 2, j);
         break;
     }
@@ -121,7 +121,7 @@ void FlowSolver::fill_ghosts(Field& u, Field& v, double t, double dt_k) const {
       case BcKind::free_slip: v(i, -1) = 0.0; break;
       case BcKind::inflow: v(i, -1) = S.inflow_speed(x); break;
       case BcKind::outflow:
-        v(i, -1) = S.outflow == OutflowKind::convective ? -convective(S, -v(i, -1), -v(i, 0), g.dy) : v(i, 0);
+        if (normal_faces) v(i, -1) = S.outflow == OutflowKind::convective ? -convective(S, -v(i, -1), -v(i, 0), g.dy) : v(i, 0);
         break;
     }
     switch (N.kind) {
@@ -130,14 +130,14 @@ void FlowSolver::fill_ghosts(Field& u, Field& v, double t, double dt_k) const {
       case BcKind::free_slip: v(i, ny - 1) = 0.0; break;
       case BcKind::inflow: v(i, ny - 1) = -N.inflow_speed(x); break;
       case BcKind::outflow:
-        v(i, ny - 1) = N.outflow == OutflowKind::convective ? convective(N, v(i, ny - 1), v(i, ny - 2), g.dy)
+        if (normal_faces) v(i, ny - 1) = N.outflow == OutflowKind::convective ? convective(N, v(i, ny - 1), v(i, ny - 2), g.dy)
                                                              : v(i, ny - 2);
         break;
     }
   }
 
   // (2) inflow = outflow to round-off.
-  correct_outflow_flux(u, v);
+  if (normal_faces) correct_outflow_flux(u, v);
 
   // (3) x sides: tangential v ghosts (rows −1..ny−1) and the u ghost beyond the east face.
   for (int j = -1; j < ny; ++j) {
@@ -219,7 +219,7 @@ void FlowSolver::initialize(bool project) {
     divergence(u_, v_, 1.0, rhs_);
     poisson_.solve(rhs_, phi_);
     subtract_gradient(phi_, 1.0, u_, v_);
-    fill_ghosts(u_, v_, t_, 0.0);
+    fill_ghosts(u_, v_, t_, 0.0, false);
   }
   poisson_.fill_ghosts(p_);
   max_div_ = max_abs_divergence(u_, v_);
@@ -252,7 +252,7 @@ void FlowSolver::substep(int k, double dt) {
   double* V = v_.data.data();
   const double* P = p_.data.data();
   const double *RU = ru_.data.data(), *RV = rv_.data.data(), *RU0 = ru_old_.data.data(), *RV0 = rv_old_.data.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (omp_worth(g))
   for (int j = 0; j < g.ny; ++j) {
     const std::size_t row = g.idx(0, j);
 #pragma omp simd
@@ -273,7 +273,7 @@ void FlowSolver::substep(int k, double dt) {
   // Immersed forcing between predictor and projection (forcing.hpp).
   if (forcing_) {
     forcing_->apply(u_, v_, c, t_k, k + 1);
-    fill_ghosts(u_, v_, t_k, 0.0);
+    fill_ghosts(u_, v_, t_k, 0.0, false);
   }
 
   // Projection: ∇²φ = ∇·u*/c, u = u* − c∇φ, p += φ (seed eq. 4.9, incremental).
@@ -283,9 +283,9 @@ void FlowSolver::substep(int k, double dt) {
   const std::size_t n = p_.data.size();
   double* PP = p_.data.data();
   const double* PHI = phi_.data.data();
-#pragma omp parallel for simd schedule(static)
+#pragma omp parallel for simd schedule(static) if (omp_worth(g))
   for (std::size_t q = 0; q < n; ++q) PP[q] += PHI[q];  // ghosts too: φ's ghosts obey the same BCs
-  fill_ghosts(u_, v_, t_k, 0.0);
+  fill_ghosts(u_, v_, t_k, 0.0, false);
 }
 
 void FlowSolver::step(double dt) {
@@ -301,7 +301,7 @@ void FlowSolver::step(double dt) {
 double FlowSolver::max_speed() const {
   double m = 0;
   const Grid& g = grid_;
-#pragma omp parallel for reduction(max : m) schedule(static)
+#pragma omp parallel for reduction(max : m) schedule(static) if (omp_worth(g))
   for (int j = -1; j < g.ny; ++j)
     for (int i = -1; i < g.nx; ++i) m = std::max({m, std::abs(u_(i, j)), std::abs(v_(i, j))});
   return m;
@@ -310,7 +310,7 @@ double FlowSolver::max_speed() const {
 double FlowSolver::convective_dt_limit() const {
   const Grid& g = grid_;
   double um = 0, vm = 0;
-#pragma omp parallel for reduction(max : um, vm) schedule(static)
+#pragma omp parallel for reduction(max : um, vm) schedule(static) if (omp_worth(g))
   for (int j = 0; j < g.ny; ++j)
     for (int i = 0; i < g.nx; ++i) {
       um = std::max(um, std::abs(u_(i, j)));
@@ -368,9 +368,11 @@ void FlowSolver::restore_state(const FlowState& s) {
 
 void FlowSolver::check_finite() const {
   const Grid& g = grid_;
+  // Interior first (where a blow-up starts is more useful than the ghost it reached), then ghosts.
+  for (int pass = 0; pass < 2; ++pass)
   for (const auto& [f, name] : {std::pair{&u_, "u"}, std::pair{&v_, "v"}, std::pair{&p_, "p"}})
-    for (int j = -1; j <= g.ny; ++j)
-      for (int i = -1; i <= g.nx; ++i)
+    for (int j = pass - 1; j <= g.ny - 1 + pass; ++j)
+      for (int i = pass - 1; i <= g.nx - 1 + pass; ++i)
         if (!std::isfinite((*f)(i, j))) {
           std::ostringstream m;
           m << "non-finite " << name << " = " << (*f)(i, j) << " at step " << steps_ << ", t = " << t_ << ", cell (i, j) = ("

@@ -16,7 +16,7 @@ void momentum_rhs(const Field& u, const Field& v, double inv_re, Field& ru, Fiel
   const double* V = v.data.data();
   double* RU = ru.data.data();
   double* RV = rv.data.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (omp_worth(g))
   for (int j = 0; j < ny; ++j) {
     const std::size_t row = g.idx(0, j);
 #pragma omp simd
@@ -48,7 +48,7 @@ void divergence(const Field& u, const Field& v, double scale, Field& div) {
   const double* U = u.data.data();
   const double* V = v.data.data();
   double* D = div.data.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (omp_worth(g))
   for (int j = 0; j < g.ny; ++j) {
     const std::size_t row = g.idx(0, j);
 #pragma omp simd
@@ -66,7 +66,7 @@ void subtract_gradient(const Field& phi, double c, Field& u, Field& v) {
   const double* P = phi.data.data();
   double* U = u.data.data();
   double* V = v.data.data();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (omp_worth(g))
   for (int j = 0; j < g.ny; ++j) {
     const std::size_t row = g.idx(0, j);
 #pragma omp simd
@@ -81,7 +81,7 @@ void subtract_gradient(const Field& phi, double c, Field& u, Field& v) {
 double max_abs_divergence(const Field& u, const Field& v) {
   const Grid& g = *u.grid;
   double m = 0;
-#pragma omp parallel for reduction(max : m) schedule(static)
+#pragma omp parallel for reduction(max : m) schedule(static) if (omp_worth(g))
   for (int j = 0; j < g.ny; ++j)
     for (int i = 0; i < g.nx; ++i)
       m = std::max(m, std::abs((u(i, j) - u(i - 1, j)) / g.dx + (v(i, j) - v(i, j - 1)) / g.dy));

@@ -1,6 +1,8 @@
 // Direct FFT/tridiagonal Poisson solver; see poisson.hpp for the method and the eigenvalues.
 #include "fsi/fluid/poisson.hpp"
 
+#include "fsi/fluid/operators.hpp"  // omp_worth
+
 #include <fftw3.h>
 #include <omp.h>
 
@@ -72,7 +74,7 @@ static std::vector<std::pair<int, int>> blocks(int n, int parts) {
 }
 
 PoissonSolver::PoissonSolver(const Grid& grid, PoissonBcs bcs, bool measure, int threads)
-    : g_(grid), bcs_(bcs), threads_(threads > 0 ? threads : omp_get_max_threads()) {
+    : g_(grid), bcs_(bcs), threads_(threads > 0 ? threads : (omp_worth(grid) ? omp_get_max_threads() : 1)) {
   if (g_.nx < 2 || g_.ny < 2) throw std::invalid_argument("Poisson solver needs at least 2×2 cells");
   if ((bcs_.west == PoissonBc::periodic) != (bcs_.east == PoissonBc::periodic) ||
       (bcs_.south == PoissonBc::periodic) != (bcs_.north == PoissonBc::periodic))

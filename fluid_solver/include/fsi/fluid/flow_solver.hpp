@@ -105,7 +105,10 @@ class FlowSolver {
   double max_speed() const;  // max over faces of |u|, |v|
 
   // Impose the BCs on (u, v) at time t: the single switch over the side kinds (CaNS bchalo).
-  void fill_ghosts(Field& u, Field& v, double t, double dt_k = 0.0) const;
+  // `normal_faces`: also recompute the outflow faces (extrapolation / convective update with dt_k,
+  // then the flux correction) — true after the predictor, false after the projection, which must
+  // not change the boundary flux it was made compatible with.
+  void fill_ghosts(Field& u, Field& v, double t, double dt_k = 0.0, bool normal_faces = true) const;
   void fill_pressure_ghosts(Field& p) const { poisson_.fill_ghosts(p); }
 
   FlowState save_state() const;

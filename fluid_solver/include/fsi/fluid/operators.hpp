@@ -7,6 +7,11 @@
 
 namespace fsi::fluid {
 
+// OpenMP only pays on grids with enough work per thread (fork/join costs ~µs, far more on a loaded
+// machine); below this many cells the loops run serially.
+inline constexpr long omp_min_cells = 1L << 15;
+inline bool omp_worth(const Grid& g) { return long(g.nx) * g.ny >= omp_min_cells; }
+
 // RHS of the momentum equation without the pressure gradient (seed eq. 3.1):
 //   ru = −∂(uu)/∂x − ∂(vu)/∂y + (1/Re)∇²u,   rv = −∂(uv)/∂x − ∂(vv)/∂y + (1/Re)∇²v,
 // convection in divergence form with the fluxes averaged to cell centres / cell corners.
