@@ -371,8 +371,8 @@ void FlowSolver::check_finite() const {
   // Interior first (where a blow-up starts is more useful than the ghost it reached), then ghosts.
   for (int pass = 0; pass < 2; ++pass)
   for (const auto& [f, name] : {std::pair{&u_, "u"}, std::pair{&v_, "v"}, std::pair{&p_, "p"}})
-    for (int j = pass - 1; j <= g.ny - 1 + pass; ++j)
-      for (int i = pass - 1; i <= g.nx - 1 + pass; ++i)
+    for (int j = -pass; j <= g.ny - 1 + pass; ++j)
+      for (int i = -pass; i <= g.nx - 1 + pass; ++i)
         if (!std::isfinite((*f)(i, j))) {
           std::ostringstream m;
           m << "non-finite " << name << " = " << (*f)(i, j) << " at step " << steps_ << ", t = " << t_ << ", cell (i, j) = ("

@@ -126,7 +126,6 @@ void PoissonSolver::build_eigenvalues() {
 void PoissonSolver::factorise_tridiagonal() {
   const int nx = g_.nx, ny = g_.ny;
   const double a = 1.0 / (g_.dy * g_.dy);
-  cp_.assign(std::size_t(nx) * ny, 0.0);
   inv_den_.assign(std::size_t(nx) * ny, 0.0);
   for (int k = 0; k < nx; ++k) {
     const bool pin = singular_ && lam_x_[k] == 0.0;
@@ -139,7 +138,6 @@ void PoissonSolver::factorise_tridiagonal() {
       if (pin && j == 0) b = 1.0, upper = 0.0;
       if (pin && j == 1) lower = 0.0;  // φ_0 = 0 is known: drop it from row 1
       const double den = b - lower * cp_prev;
-      cp_[std::size_t(j) * nx + k] = upper / den;
       inv_den_[std::size_t(j) * nx + k] = 1.0 / den;
       cp_prev = upper / den;
     }
@@ -181,7 +179,6 @@ void PoissonSolver::solve_modes() {
     return;
   }
   const double a = 1.0 / (g_.dy * g_.dy);
-  const double* cp = cp_.data();
   const double* inv = inv_den_.data();
   // Pinned singular mode: its row 0 has right-hand side 0.
   if (singular_)
@@ -198,14 +195,19 @@ void PoissonSolver::solve_modes() {
 #pragma omp simd
       for (int k = k0; k < k1; ++k) row[k] = (row[k] - a * prev[k]) * iv[k];
     }
+    // Back substitution with c'_j = a / den_j = a · inv_j (upper coefficient a on every row but the
+    // last), one coefficient array fewer to stream.
     for (int j = ny - 2; j >= 0; --j) {
       double* row = w + std::size_t(j) * nx;
       const double* next = row + nx;
-      const double* c = cp + std::size_t(j) * nx;
+      const double* iv = inv + std::size_t(j) * nx;
 #pragma omp simd
-      for (int k = k0; k < k1; ++k) row[k] -= c[k] * next[k];
+      for (int k = k0; k < k1; ++k) row[k] -= a * iv[k] * next[k];
     }
   }
+  // The pinned singular mode (k = 0) has upper coefficient 0 in its row 0: φ_0 = 0 exactly.
+  if (singular_ && lam_x_[0] == 0.0) w[0] = 0.0;
+
   // The singular mode with its pinned row: the lower coefficient of row 1 was dropped in the
   // factorisation, so the forward sweep above must not use row 0 there: row 0 is 0, so it did not.
 }
@@ -223,13 +225,15 @@ void PoissonSolver::solve(const Field& f, Field& phi) {
       sum += src[i];
     }
   }
-  removed_mean_ = 0;
-  if (singular_) {
-    // The compatibility condition Σf = 0 (Neumann/periodic everywhere): remove what violates it.
-    removed_mean_ = sum / (double(nx) * ny);
-    for (auto& x : work_) x -= removed_mean_;
-  }
+  removed_mean_ = singular_ ? sum / (double(nx) * ny) : 0.0;
   forward_transforms();
+  // The compatibility condition Σf = 0 (Neumann/periodic everywhere): remove the mean, which lives
+  // only in the x mode k = 0 (a constant row transforms to norm_x/… × mean there: n for R2HC, 2n for
+  // REDFT10). With a y transform too, the (0, 0) mode is zeroed in solve_modes() instead.
+  if (singular_ && !transform_y_) {
+    const double shift = removed_mean_ * (bcs_.west == PoissonBc::periodic ? nx : 2.0 * nx);
+    for (int j = 0; j < ny; ++j) w[std::size_t(j) * nx] -= shift;
+  }
   solve_modes();
   backward_transforms();
   const double s = scale_;

@@ -69,7 +69,7 @@ class PoissonSolver {
   double removed_mean_ = 0.0;
   std::vector<double> work_;            // nx*ny, x fastest, no ghosts
   std::vector<double> lam_x_, lam_y_;   // eigenvalues
-  std::vector<double> cp_, inv_den_;    // Thomas factors, [j*nx + k]
+  std::vector<double> inv_den_;         // Thomas factors 1/den_{kj}, [j*nx + k]
   std::unique_ptr<Plans> plans_;
 };
 
