@@ -316,20 +316,20 @@ double FlowSolver::convective_dt_limit() const {
       um = std::max(um, std::abs(u_(i, j)));
       vm = std::max(vm, std::abs(v_(i, j)));
     }
-  // Boundary speeds the flow will pick up (lids, inflow profiles) and moving bodies.
-  double boundary = 0;
+  // Boundary speeds the flow will pick up (lids move tangentially, inflows normally) and moving bodies.
   for (Side s : all_sides) {
     const auto& bc = cfg_.bc[s];
-    if (bc.kind == BcKind::wall) boundary = std::max(boundary, std::abs(bc.wall_speed));
+    const bool x_side = s == Side::west || s == Side::east;
+    if (bc.kind == BcKind::wall) (x_side ? vm : um) = std::max(x_side ? vm : um, std::abs(bc.wall_speed));
     if (bc.kind == BcKind::inflow) {
-      const bool x_side = s == Side::west || s == Side::east;
       const int n = x_side ? g.ny : g.nx;
-      for (int m = 0; m < n; ++m) boundary = std::max(boundary, std::abs(bc.inflow_speed(x_side ? g.yc(m) : g.xc(m))));
+      double& c = x_side ? um : vm;
+      for (int m = 0; m < n; ++m) c = std::max(c, std::abs(bc.inflow_speed(x_side ? g.yc(m) : g.xc(m))));
     }
   }
   const double body = forcing_ ? forcing_->max_body_speed() : 0.0;
-  um = std::max({um, boundary, body});
-  vm = std::max({vm, boundary, body});
+  um = std::max(um, body);
+  vm = std::max(vm, body);
   const double rate = um / g.dx + vm / g.dy;
   // RK3's stability region reaches ±√3 on the imaginary axis.
   return rate > 0 ? std::sqrt(3.0) / rate : std::numeric_limits<double>::infinity();

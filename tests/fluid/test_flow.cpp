@@ -77,6 +77,54 @@ TEST(Poiseuille, SceneFileMatchesTheParabolaAndTheMinus12OverRePressureGradient)
   fs::remove_all(out);
 }
 
+TEST(Poiseuille, HalfChannelWithSymmetryPlaneAndConvectiveOutflowIsExactToo) {
+  // The flap scene's set-up: wall at y = 0, symmetry at y = Ly = 0.5, parabola with zero points
+  // 0 and 1 (u = 1.5 on the axis): the discrete steady state is the parabola again.
+  auto s = parse(R"(
+[fluid]
+re = 100.0
+domain = { lx = 10.0, ly = 0.5, nx = 50, ny = 20 }
+bc.west = { kind = "inflow", profile = "parabolic", u_max = 1.5, zero_points = [0.0, 1.0] }
+bc.east = { kind = "outflow", type = "convective" }
+bc.south = { kind = "wall" }
+bc.north = { kind = "symmetry" }
+time = { cfl = 0.9, end_time = 30.0 }
+check = { kind = "poiseuille", x = 7.5 }
+output = { vtk = false }
+)");
+  FluidRun run(std::move(s));
+  run.run_until(run.setup().time.end_time);
+  const auto h = run.headline();
+  EXPECT_LE(h["profile_error"].get<double>(), 1e-8);
+  EXPECT_NEAR(h["dpdx"].get<double>(), -0.12, 1e-8);
+  EXPECT_LT(std::abs(run.solver().net_outflow(run.solver().u(), run.solver().v())), 1e-13);
+}
+
+TEST(Scene, TabulatedInflowIsReadFromACsvBesideTheScene) {
+  const auto dir = tmp("table");
+  fs::create_directories(dir);
+  std::ofstream(dir / "inlet.csv") << "y,u\n0.0,0.0\n0.5,1.5\n1.0,0.0\n";
+  std::ofstream(dir / "scene.toml") << R"(
+[fluid]
+re = 50.0
+domain = { lx = 4.0, ly = 1.0, nx = 16, ny = 8 }
+bc.west = { kind = "inflow", profile = "table", file = "inlet.csv" }
+bc.east = { kind = "outflow" }
+bc.south = { kind = "wall" }
+bc.north = { kind = "wall" }
+time = { cfl = 0.5, end_time = 0.1 }
+)";
+  auto s = read_fluid_scene(fsi::scene::Scene::load((dir / "scene.toml").string()).root().sub("fluid"));
+  const auto& w = s.flow.bc[Side::west];
+  ASSERT_EQ(w.profile, InflowProfile::table);
+  EXPECT_DOUBLE_EQ(w.inflow_speed(0.25), 0.75);
+  EXPECT_DOUBLE_EQ(w.inflow_speed(0.5), 1.5);
+  FluidRun run(s);
+  run.run_until(0.1);
+  EXPECT_LT(run.solver().max_divergence_relative(), 1e-12);
+  fs::remove_all(dir);
+}
+
 // ---- convergence orders --------------------------------------------------------------------------
 TEST(TaylorGreen, SpatialOrderIsTwo) {
   std::vector<double> err;
