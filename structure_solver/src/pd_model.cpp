@@ -92,7 +92,8 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   const int reach = int(std::ceil(delta_ / dx + 0.5));
   for (int b = 0; b <= (one_d ? 0 : reach); ++b)
     for (int a = (b == 0 ? 1 : -reach); a <= reach; ++a) {
-      const double xi = dx * std::hypot(double(a), double(b));
+      // |ξ| exactly as the kernel computes |ξ + η| at η = 0, so a body at rest feels no force.
+      const double xi = std::sqrt((a * dx) * (a * dx) + (b * dx) * (b * dx));
       const double beta = partial_volume(xi, delta_, dx);
       if (beta <= 0) continue;
       Offset o{};
@@ -120,15 +121,25 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   }
 
   for (auto* v : {&ux_, &uy_, &vx_, &vy_, &ax_, &ay_, &fx_, &fy_, &bx_, &by_}) v->assign(ns_, 0.0);
+  if (cfg_.surface_correction) build_surface_correction();
+  {  // largest row sum of the linearised stiffness, for the Silling–Askari bound
+    std::vector<double> row(ns_, 0.0);
+    for (std::size_t k = 0; k < off_.size(); ++k)
+      for (int g = 0; g < ns_; ++g)
+        if (intact_[k][g]) {
+          const double w = off_[k].coef_A * (corr_.empty() ? 1.0 : corr_[k][g]);
+          row[g] += w; row[g + off_[k].shift] += w;
+        }
+    max_row_stiffness_ = *std::max_element(row.begin(), row.end());
+  }
   // Threads: the configured number; by default one below 2·10⁵ bonds (threading does not pay there).
   const int nthreads = cfg_.threads > 0 ? cfg_.threads : (bonds_initial_ < 200000 ? 1 : omp_get_max_threads());
   thread_fx_.assign(std::max(0, nthreads - 1), std::vector<double>(ns_, 0.0));
   thread_fy_ = thread_fx_;
-  // ADR fictitious density ≥ ¼ Δt² Σ_j |K_ij| with Δt = 1 (Kilic & Madenci 2010, eq. 21): the
-  // bulk row sum of the PMB stiffness is at most 2 Σ_j c β ΔV/|ξ|; a factor 2 margin on top.
-  double row = 0;
-  for (const auto& o : off_) row += 2.0 * o.coef_A;  // both directions of each offset
-  lambda_ = row;
+  // ADR fictitious density λ ≥ ¼ Δt² Σ_j |K_ij| with Δt = 1 (Kilic & Madenci 2010, eq. 21). The
+  // Gershgorin row sum of the linearised PMB stiffness is below 2 Σ_j c β ΔV_j/|ξ| (both the
+  // diagonal and the off-diagonal blocks), so λ = ½ max_i Σ_j c β G ΔV_j/|ξ| suffices.
+  lambda_ = 0.5 * max_row_stiffness_;
 }
 
 double PdModel::poisson_ratio() const {
@@ -151,6 +162,7 @@ std::size_t PdModel::bytes_held() const {
   for (const auto* v : {&x0_, &y0_, &ux_, &uy_, &vx_, &vy_, &ax_, &ay_, &fx_, &fy_, &bx_, &by_, &ru_x_, &ru_y_, &rv_x_, &rv_y_})
     b += v->capacity() * sizeof(double);
   for (const auto& m : intact_) b += m.capacity();
+  for (const auto& m : corr_) b += m.capacity() * sizeof(float);
   for (const auto& t : thread_fx_) b += 2 * t.capacity() * sizeof(double);
   b += (site_of_.capacity() + node_of_.capacity() + bonds0_.capacity()) * sizeof(int);
   b += lat_.present.capacity();
@@ -286,8 +298,14 @@ void PdModel::set_velocity(const std::function<void(double, double, double&, dou
 //   f_i += c β ΔV s (ξ+η)/|ξ+η| = (A − B/|ξ+η|)(ξ+η),  A = cβΔV/|ξ|, B = cβΔV,
 // and f_j −= the same (Newton's third law, each bond once). With fracture, μ drops to 0 for good
 // once s > s0, i.e. |ξ+η|² > (|ξ|(1+s0))² — never in compression since s0 > 0.
-template <bool Fracture>
 void PdModel::force_kernel() {
+  const bool corr = !corr_.empty();
+  if (cfg_.fracture) { if (corr) force_kernel_impl<true, true>(); else force_kernel_impl<true, false>(); }
+  else { if (corr) force_kernel_impl<false, true>(); else force_kernel_impl<false, false>(); }
+}
+
+template <bool Fracture, bool Corrected>
+void PdModel::force_kernel_impl() {
   const int nx = lat_.nx, ny = lat_.ny;
   const int nthreads = int(thread_fx_.size()) + 1;
   const double* ux = ux_.data();
@@ -302,6 +320,7 @@ void PdModel::force_kernel() {
     for (std::size_t k = 0; k < off_.size(); ++k) {
       const Offset o = off_[k];
       std::uint8_t* mu = intact_[k].data();
+      const float* gk = Corrected ? corr_[k].data() : nullptr;
       const int rows = ny - o.b;
       const int r0 = int(long(rows) * tid / nt), r1 = int(long(rows) * (tid + 1) / nt);
       const int lo = std::max(0, -o.a), hi = std::min(nx, nx - o.a);
@@ -314,6 +333,7 @@ void PdModel::force_kernel() {
         const double* uxj = ux + base + o.shift;
         const double* uyj = uy + base + o.shift;
         std::uint8_t* m = mu + base;
+        const float* G = Corrected ? gk + base : nullptr;
         // Pass 1 (vectorised): bond forces, accumulated on i; kept in the j row afterwards.
         double tx[4096], ty[4096];
         for (int s0 = lo; s0 < hi; s0 += 4096) {
@@ -331,6 +351,7 @@ void PdModel::force_kernel() {
             } else {
               mu_b = m[ix];
             }
+            if constexpr (Corrected) mu_b *= double(G[ix]);
             const double g = mu_b * (o.coef_A - o.coef_B / std::sqrt(r2));
             tx[ix - s0] = g * ex;
             ty[ix - s0] = g * ey;
@@ -353,14 +374,14 @@ void PdModel::force_kernel() {
 }
 
 void PdModel::internal_force(std::vector<double>& fx, std::vector<double>& fy) {
-  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  force_kernel();
   fx.resize(num_nodes()); fy.resize(num_nodes());
   for (int n = 0; n < num_nodes(); ++n) { fx[n] = fx_[site_of_[n]]; fy[n] = fy_[site_of_[n]]; }
 }
 
 // ρ ü = f_int + b − c_d u̇ (seed eq. 2.10 with the damping term of eq. 5.1, opposing the velocity).
 void PdModel::compute_accel() {
-  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  force_kernel();
   const double inv_rho = 1.0 / cfg_.density_kg_m3, cd = cfg_.damping_kg_m3_s;
 #pragma omp simd
   for (int g = 0; g < ns_; ++g) {
@@ -376,10 +397,43 @@ void PdModel::compute_accel() {
 
 // ---- stability --------------------------------------------------------------------------------
 double PdModel::stable_dt_silling_askari() const {
-  // Silling & Askari (2005), eq. 8: Δt < sqrt(2ρ / Σ_j ΔV_j C_ij), C_ij = c β/|ξ| for PMB.
-  double sum = 0;
-  for (const auto& o : off_) sum += 2.0 * o.coef_A;
-  return std::sqrt(2.0 * cfg_.density_kg_m3 / sum);
+  // Silling & Askari (2005), eq. 8: Δt < sqrt(2ρ / Σ_j ΔV_j C_ij), C_ij = c β/|ξ| for PMB,
+  // with the largest row sum over the nodes (surface correction included).
+  return std::sqrt(2.0 * cfg_.density_kg_m3 / max_row_stiffness_);
+}
+
+// Energy-method surface correction (Madenci & Oterkus 2014): under u = ε x the continuum strain
+// energy density is W∞ = c t π δ³ ε²/16 in 2D (both plane cases) and ¼ c A δ² ε² in 1D; the node's
+// discrete one is W_i = ¼ Σ_j c β s² |ξ| ΔV_j with s = ε n_x². Factors g_x = W∞/W_x (and g_y),
+// bond factor G = [(n_x/ḡ_x)² + (n_y/ḡ_y)²]^(−1/2) with ḡ the mean of the two end nodes.
+void PdModel::build_surface_correction() {
+  const bool one_d = cfg_.dimension == Dimension::chain_1d;
+  std::vector<double> wx(ns_, 0.0), wy(ns_, 0.0);
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& o = off_[k];
+    const double nx = o.xi_x / o.length, ny = o.xi_y / o.length;
+    const double ex = 0.25 * o.coef_B * o.length * std::pow(nx, 4), ey = 0.25 * o.coef_B * o.length * std::pow(ny, 4);
+    for (int g = 0; g < ns_; ++g)
+      if (intact_[k][g]) { wx[g] += ex; wx[g + o.shift] += ex; wy[g] += ey; wy[g + o.shift] += ey; }
+  }
+  const double t = cfg_.thickness_m, A = cfg_.area_m2;
+  const double w_inf = one_d ? 0.25 * c_ * A * delta_ * delta_ : c_ * t * std::numbers::pi * std::pow(delta_, 3) / 16.0;
+  corr_.assign(off_.size(), std::vector<float>(ns_, 0.0f));
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& o = off_[k];
+    const double nx = o.xi_x / o.length, ny = o.xi_y / o.length;
+    for (int g = 0; g < ns_; ++g) {
+      if (!intact_[k][g]) continue;
+      const long h = g + o.shift;
+      const double gx = 0.5 * (w_inf / wx[g] + w_inf / wx[h]);
+      double G = gx;
+      if (!one_d) {
+        const double gy = 0.5 * (w_inf / wy[g] + w_inf / wy[h]);
+        G = 1.0 / std::sqrt(std::pow(nx / gx, 2) + std::pow(ny / gy, 2));
+      }
+      corr_[k][g] = float(G);
+    }
+  }
 }
 double PdModel::stable_dt_simple() const {
   return lat_.dx_m / std::sqrt(cfg_.youngs_modulus_Pa / cfg_.density_kg_m3);  // seed §1: |ξ|_min / c_k
@@ -405,7 +459,7 @@ void PdModel::verlet_step(double dt) {
   }
   time_ += dt;
   apply_constraints(time_);
-  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  force_kernel();
   const double inv_rho = 1.0 / cfg_.density_kg_m3, cd = cfg_.damping_kg_m3_s;
   const double denom = 1.0 / (1.0 + h * cd * inv_rho);
 #pragma omp simd
@@ -451,7 +505,7 @@ void PdModel::rk3_step(double dt) {
 //   c^n = 2 sqrt(uᵀ ¹K u / uᵀu),  ¹K_ii = −(F_i^n − F_i^{n−1}) / (λ v_i^{n−½})
 // F = f_int + b (force density), λ the fictitious density. First iteration: v^{½} = F^0/(2λ).
 double PdModel::relax_step() {
-  if (cfg_.fracture) force_kernel<true>(); else force_kernel<false>();
+  force_kernel();
   // Constrained components carry reactions, which do not drive the relaxation.
   if (adr_fprev_x_.size() != std::size_t(ns_)) {
     adr_fprev_x_.assign(ns_, 0.0); adr_fprev_y_.assign(ns_, 0.0);
@@ -537,7 +591,7 @@ double PdModel::strain_energy_J() const {
       const long h = g + o.shift;
       const double ex = o.xi_x + ux_[h] - ux_[g], ey = o.xi_y + uy_[h] - uy_[g];
       const double s = std::sqrt(ex * ex + ey * ey) / o.length - 1.0;
-      ek += s * s;
+      ek += s * s * (corr_.empty() ? 1.0 : double(corr_[k][g]));
     }
     e += 0.5 * o.coef_B * dV_ * o.length * ek;
   }

@@ -48,6 +48,7 @@ RunConfig read_run_config(const Table& s, const std::filesystem::path& scene_dir
   pd.density_kg_m3 = s.number("density_kg_m3", Range::positive());
   pd.damping_kg_m3_s = s.number_or("damping_kg_m3_s", 0.0, Range::non_negative());
   pd.integrator = integrator_from_name(s.string_or("integrator", "verlet", integrator_names()));
+  pd.surface_correction = s.boolean_or("surface_correction", true);
   pd.threads = int(s.integer_or("threads", 0, Range::at_least(0)));
 
   // Geometry: a point file, or shapes combined left to right.

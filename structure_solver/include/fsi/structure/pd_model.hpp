@@ -51,6 +51,11 @@ struct PdConfig {
   double fracture_energy_J_m2 = 0; // G0
   double damping_kg_m3_s = 0;      // c_d of seed eq. 5.1: the term −c_d u̇ in N/m³
   Integrator integrator = Integrator::velocity_verlet;
+  // Surface correction (energy method, Madenci & Oterkus 2014, §4.3): each bond's micromodulus is
+  // scaled so every node's strain energy under uniform extension in x and in y equals the
+  // continuum value. Cures the softening of nodes within δ of a free surface and the discrete
+  // family's bulk error. Costs one float per bond.
+  bool surface_correction = true;
   int threads = 0;                 // OpenMP threads for the force loop; 0: the OpenMP default
 };
 
@@ -154,7 +159,9 @@ class PdModel {
     double coef_B;    // c β ΔV
     double crit_r2;   // (|ξ| (1 + s0))²
   };
-  template <bool Fracture> void force_kernel();
+  template <bool Fracture, bool Corrected> void force_kernel_impl();
+  void force_kernel();
+  void build_surface_correction();
   void compute_accel();                 // a = (f_int + b − c_d v)/ρ, constrained rows per BCs
   void apply_constraints(double t);
   void verlet_step(double dt);
@@ -170,6 +177,8 @@ class PdModel {
   std::vector<double> ux_, uy_, vx_, vy_, ax_, ay_, fx_, fy_, bx_, by_;
   std::vector<Offset> off_;
   std::vector<std::vector<std::uint8_t>> intact_;  // [offset][site]
+  std::vector<std::vector<float>> corr_;           // [offset][site] surface correction, empty if off
+  double max_row_stiffness_ = 0;                  // max over sites of Σ_j G c β ΔV_j/|ξ|
   std::vector<int> bonds0_;           // initial bonds per site (both directions)
   long long bonds_initial_ = 0;
   // constraints

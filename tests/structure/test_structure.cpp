@@ -1,0 +1,416 @@
+// Structure core: property tests of the PMB model, the integrators and the structure-only run.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+
+#include "fsi/structure/analytic.hpp"
+#include "fsi/structure/structure_run.hpp"
+
+using namespace fsi::structure;
+namespace fs = std::filesystem;
+
+namespace {
+
+Shape rectangle(double x0, double y0, double x1, double y1) {
+  Primitive p;
+  p.min_m[0] = x0; p.min_m[1] = y0; p.max_m[0] = x1; p.max_m[1] = y1;
+  return Shape{{p}};
+}
+
+PdConfig plate_config(double dx, int nx, int ny, Dimension d = Dimension::plane_stress) {
+  PdConfig c;
+  c.dimension = d;
+  c.lattice = lattice_from_shape(rectangle(0, 0, nx * dx, ny * dx), dx, false);
+  c.youngs_modulus_Pa = 70e9;
+  c.density_kg_m3 = 2700;
+  c.thickness_m = 1e-3;
+  return c;
+}
+
+// A bar fixed at x = 0 (three clamped nodes behind it), u = εx, at rest.
+PdModel bar_model(int n, Integrator integ, double damping = 0) {
+  const double L = 1.0, dx = L / n;
+  PdConfig c;
+  c.dimension = Dimension::chain_1d;
+  c.lattice = lattice_from_shape(rectangle(-3 * dx, 0, L, dx), dx, true);
+  c.youngs_modulus_Pa = 200e9;
+  c.density_kg_m3 = 7840;
+  c.area_m2 = 1e-6;
+  c.integrator = integ;
+  c.damping_kg_m3_s = damping;
+  PdModel m(c);
+  m.set_displacement([](double x, double, double& ux, double& uy) { ux = 1e-3 * x; uy = 0; });
+  const double lo[2] = {-1, -1}, hi[2] = {0, 1};
+  m.clamp(m.nodes_in_box(lo, hi));
+  return m;
+}
+
+double max_abs(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m = std::max(m, std::abs(x));
+  return m;
+}
+
+fs::path temp_dir(const std::string& name) {
+  auto d = fs::temp_directory_path() / ("fsi_structure_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+}  // namespace
+
+// ---- bonds, forces, symmetry ------------------------------------------------------------------
+
+TEST(PdModel, BondsStoredOnceAndFamilyMatchesHorizon) {
+  auto m = PdModel(plate_config(1e-3, 30, 20));
+  // Interior family at m = 3 with β > 0: lattice points with |ξ| ≤ 3.5 Δx (excluding 0).
+  int fam = 0;
+  for (int a = -4; a <= 4; ++a)
+    for (int b = -4; b <= 4; ++b)
+      if ((a || b) && std::hypot(a, b) <= 3.5) ++fam;
+  EXPECT_EQ(fam, 36);
+  EXPECT_GT(m.num_bonds(), 0);
+  EXPECT_LT(m.num_bonds(), 600LL * fam / 2);  // surfaces have smaller families, each bond once
+  EXPECT_LE(double(m.bytes_held()) / m.num_bonds(), 40.0);
+}
+
+TEST(PdModel, NewtonsThirdLawToRoundOff) {
+  PdConfig c = plate_config(1e-3, 40, 25);
+  Primitive hole;
+  hole.kind = Primitive::Kind::disk;
+  hole.subtract = true;
+  hole.center_m[0] = 0.02; hole.center_m[1] = 0.012; hole.radius_m = 0.006;
+  Shape s = rectangle(0, 0, 0.04, 0.025);
+  s.primitives.push_back(hole);
+  c.lattice = lattice_from_shape(s, 1e-3, false);
+  PdModel m(c);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(-1e-5, 1e-5);
+  m.set_displacement([&](double, double, double& ux, double& uy) { ux = U(rng); uy = U(rng); });
+  std::vector<double> fx, fy;
+  m.internal_force(fx, fy);
+  double sx = 0, sy = 0, scale = 0;
+  for (int n = 0; n < m.num_nodes(); ++n) {
+    sx += fx[n] * m.node_volume_m3(n); sy += fy[n] * m.node_volume_m3(n);
+    scale += (std::abs(fx[n]) + std::abs(fy[n])) * m.node_volume_m3(n);
+  }
+  ASSERT_GT(scale, 0);
+  EXPECT_LT(std::abs(sx) / scale, 1e-13);
+  EXPECT_LT(std::abs(sy) / scale, 1e-13);
+  // Moment too (central bond forces): Σ (x+u) × f = 0.
+  double mz = 0;
+  for (int n = 0; n < m.num_nodes(); ++n)
+    mz += ((m.ref_x(n) + m.ux(n)) * fy[n] - (m.ref_y(n) + m.uy(n)) * fx[n]) * m.node_volume_m3(n);
+  EXPECT_LT(std::abs(mz) / (scale * 0.04), 1e-12);
+}
+
+TEST(PdModel, RigidTranslationAndFiniteRotationGiveNoInternalForce) {
+  PdModel m(plate_config(1e-3, 30, 20));
+  std::vector<double> fx, fy;
+  // Reference force scale: a uniform 1e-3 strain, boundary nodes feel c·s·(…).
+  m.set_displacement([](double x, double, double& ux, double& uy) { ux = 1e-3 * x; uy = 0; });
+  m.internal_force(fx, fy);
+  const double scale = max_abs(fx);
+  ASSERT_GT(scale, 0);
+  m.set_displacement([](double, double, double& ux, double& uy) { ux = 0.37; uy = -1.2; });
+  m.internal_force(fx, fy);
+  EXPECT_LT(max_abs(fx) / scale, 1e-9);
+  EXPECT_LT(max_abs(fy) / scale, 1e-9);
+  const double th = 0.7;  // 40 degrees about (0.01, 0.02), plus a translation
+  m.set_displacement([&](double x, double y, double& ux, double& uy) {
+    const double X = x - 0.01, Y = y - 0.02;
+    ux = std::cos(th) * X - std::sin(th) * Y - X + 0.3;
+    uy = std::sin(th) * X + std::cos(th) * Y - Y - 0.1;
+  });
+  m.internal_force(fx, fy);
+  EXPECT_LT(max_abs(fx) / scale, 1e-9);
+  EXPECT_LT(max_abs(fy) / scale, 1e-9);
+}
+
+TEST(PdModel, SurfaceCorrectionRestoresBulkEnergyUnderUniformStrain) {
+  // Under u = εx every node's energy density should be the continuum value; with the correction
+  // the total strain energy matches W∞ V to within the y-extension cross-term (bonds inclined).
+  for (bool corr : {false, true}) {
+    PdConfig c = plate_config(1e-3, 40, 40);
+    c.surface_correction = corr;
+    PdModel m(c);
+    const double eps = 1e-6;
+    m.set_displacement([&](double x, double, double& ux, double& uy) { ux = eps * x; uy = 0; });
+    const double nu = 1.0 / 3.0, E = c.youngs_modulus_Pa;
+    const double W = 0.5 * E / (1 - nu * nu) * eps * eps * 0.04 * 0.04 * 1e-3;  // uniaxial strain
+    const double ratio = m.strain_energy_J() / W;
+    if (corr) EXPECT_NEAR(ratio, 1.0, 0.02) << "corrected";
+    else EXPECT_LT(ratio, 0.98) << "uncorrected surfaces are soft";
+  }
+}
+
+TEST(PdModel, SurfaceNodesOutlineAndNormals) {
+  PdModel m(plate_config(1e-3, 12, 5));
+  const auto s = m.surface_nodes();
+  EXPECT_EQ(int(s.nodes.size()), 2 * (12 + 5) - 4);
+  ASSERT_EQ(s.outline.size(), s.nodes.size());
+  for (std::size_t i = 0; i < s.nodes.size(); ++i) {
+    const int n = s.nodes[i];
+    EXPECT_NEAR(std::hypot(s.normal_x[i], s.normal_y[i]), 1.0, 1e-12);
+    // Outward: points away from the centre.
+    EXPECT_GT((m.ref_x(n) - 0.006) * s.normal_x[i] + (m.ref_y(n) - 0.0025) * s.normal_y[i], 0);
+  }
+  for (std::size_t i = 0; i + 1 < s.outline.size(); ++i) {  // consecutive outline nodes are lattice neighbours
+    const int a = s.outline[i], b = s.outline[i + 1];
+    EXPECT_NEAR(std::hypot(m.ref_x(a) - m.ref_x(b), m.ref_y(a) - m.ref_y(b)), 1e-3, 1e-12);
+  }
+}
+
+TEST(PdModel, NodeVolumesAndBodyForceReachTheAcceleration) {
+  PdConfig c = plate_config(2e-3, 5, 5);
+  c.thickness_m = 3e-3;
+  PdModel m(c);
+  EXPECT_DOUBLE_EQ(m.node_volume_m3(0), 2e-3 * 2e-3 * 3e-3);
+  // A free body under a uniform body force b accelerates as a whole at b/ρ (internal forces cancel).
+  std::vector<int> all(m.num_nodes());
+  for (int n = 0; n < m.num_nodes(); ++n) all[n] = n;
+  m.add_body_force(all, 0, -2700 * 9.81);
+  const double dt = 0.5 * m.stable_dt();
+  for (int k = 0; k < 100; ++k) m.step(dt);
+  const double t = 100 * dt;
+  for (int n = 0; n < m.num_nodes(); ++n) {
+    EXPECT_NEAR(m.uy(n), -0.5 * 9.81 * t * t, 1e-8 * 9.81 * t * t);  // round-off of 100 steps
+    EXPECT_NEAR(m.vy(n), -9.81 * t, 1e-8 * 9.81 * t);
+  }
+}
+
+// ---- the 1D bar (seed §3, eq. 4.16) ---------------------------------------------------------
+
+TEST(Bar, MidpointFollowsSeriesSolutionForTwoPeriods) {
+  for (Integrator integ : {Integrator::velocity_verlet, Integrator::rk3_low_storage}) {
+    const int n = 400;
+    PdModel m = bar_model(n, integ);
+    const double c = std::sqrt(200e9 / 7840), T = bar_period_s(1.0, c);
+    const double dt = 0.95 * m.stable_dt();
+    const int mid = m.nearest_node(0.5, m.ref_y(0));
+    BarSeriesAt exact(m.ref_x(mid), 1e-3, 1.0, c);
+    double err = 0, prev = m.ux(mid), tprev = 0;
+    std::vector<double> down;
+    while (m.time_s() < 2 * T) {
+      m.step(dt);
+      const double u = m.ux(mid);
+      err = std::max(err, std::abs(u - exact(m.time_s())));
+      if (prev > 0 && u <= 0) down.push_back(tprev + (m.time_s() - tprev) * prev / (prev - u));
+      prev = u; tprev = m.time_s();
+    }
+    EXPECT_LT(err / 1e-3, 0.02) << name_of(integ);
+    ASSERT_EQ(down.size(), 2u) << name_of(integ);
+    EXPECT_LT(std::abs((down[1] - down[0]) - T) / T, 0.005) << name_of(integ);
+  }
+}
+
+TEST(Bar, VerletConservesEnergyOverTenPeriods) {
+  PdModel m = bar_model(200, Integrator::velocity_verlet);
+  const double c = std::sqrt(200e9 / 7840), T = bar_period_s(1.0, c);
+  const double dt = 0.9 * m.stable_dt();
+  const double E0 = m.kinetic_energy_J() + m.strain_energy_J();
+  ASSERT_GT(E0, 0);
+  double drift = 0;
+  while (m.time_s() < 10 * T) {
+    m.step(dt);
+    if (m.steps() % 5 == 0) drift = std::max(drift, std::abs(m.kinetic_energy_J() + m.strain_energy_J() - E0) / E0);
+  }
+  EXPECT_LT(drift, 1e-3);
+}
+
+TEST(Bar, DampingOpposesMotionAndDissipates) {
+  // −c_d u̇ (seed eq. 5.1) removes energy: after two periods the damped bar holds a fraction of
+  // its energy while the undamped one keeps it; with the sign wrong the energy would grow.
+  PdModel damped = bar_model(100, Integrator::velocity_verlet, 5e6);
+  PdModel free = bar_model(100, Integrator::velocity_verlet, 0);
+  const double dt = 0.9 * damped.stable_dt();
+  const double E0 = damped.kinetic_energy_J() + damped.strain_energy_J();
+  const double T = bar_period_s(1.0, std::sqrt(200e9 / 7840));
+  double prev_window = E0;
+  for (int w = 0; w < 8; ++w) {  // energy sampled every quarter period decreases
+    while (damped.time_s() < (w + 1) * T / 4) { damped.step(dt); free.step(dt); }
+    const double e = damped.kinetic_energy_J() + damped.strain_energy_J();
+    EXPECT_LT(e, prev_window) << "quarter period " << w;
+    prev_window = e;
+  }
+  EXPECT_LT(prev_window, 0.5 * E0);
+  EXPECT_NEAR(free.kinetic_energy_J() + free.strain_energy_J(), E0, 5e-3 * E0);
+}
+
+TEST(Bar, SaveRestoreReproducesTheTrajectory) {
+  for (Integrator integ : {Integrator::velocity_verlet, Integrator::rk3_low_storage}) {
+    PdModel m = bar_model(100, integ);
+    const double dt = 0.5 * m.stable_dt();
+    for (int k = 0; k < 50; ++k) m.step(dt);
+    const PdState s = m.save_state();
+    for (int k = 0; k < 30; ++k) m.step(dt);
+    const double u1 = m.ux(60), v1 = m.vx(60);
+    m.restore_state(s);
+    EXPECT_EQ(m.steps(), 50);
+    for (int k = 0; k < 30; ++k) m.step(dt);
+    EXPECT_EQ(m.ux(60), u1);
+    EXPECT_EQ(m.vx(60), v1);
+  }
+}
+
+// ---- cantilever, static solve (ADR) ----------------------------------------------------------
+
+TEST(Cantilever, StaticTipDeflectionMatchesTimoshenko) {
+  // L = 0.1 m, h = 0.01 m, 10 nodes through the height, end load; clamp layer one horizon deep.
+  const double dx = 1e-3, L = 0.1, h = 0.01;
+  PdConfig c = plate_config(dx, 1, 1);
+  c.youngs_modulus_Pa = 1e9;
+  c.density_kg_m3 = 1000;
+  c.lattice = lattice_from_shape(rectangle(-3 * dx, 0, L, h), dx, false);
+  PdModel m(c);
+  const double clo[2] = {-1, -1}, chi[2] = {0, 1}, llo[2] = {L - dx, -1}, lhi[2] = {1, 1};
+  m.clamp(m.nodes_in_box(clo, chi));
+  const auto tip = m.nodes_in_box(llo, lhi);
+  const double P = -1.0;  // N
+  m.add_body_force(tip, 0, P / (tip.size() * m.node_volume_m3(0)));
+  double res = 1;
+  for (int it = 0; it < 200000 && !(it > 10 && res < 1e-8); ++it) res = m.relax_step();
+  ASSERT_LT(res, 1e-8);
+  const int n = m.nearest_node(L - 0.5 * dx, 0.5 * h);
+  double w = 0;
+  for (int k : tip) w += m.uy(k) / tip.size();  // mean over the tip section
+  (void)n;
+  const double ref = timoshenko_tip_deflection_end_load({L, h, c.thickness_m, c.youngs_modulus_Pa, m.poisson_ratio()}, P);
+  EXPECT_LT(std::abs(w - ref) / std::abs(ref), 0.03) << "PD " << w << " Timoshenko " << ref;
+}
+
+// ---- fracture -----------------------------------------------------------------------------------
+
+TEST(Fracture, NoBondBreaksInCompressionAllBreakInTension) {
+  PdConfig c = plate_config(1e-3, 20, 20);
+  c.fracture = true;
+  c.critical_stretch = 1e-3;
+  for (double eps : {-5e-3, -0.2, 1.5e-3}) {
+    PdModel m(c);
+    m.set_displacement([&](double x, double y, double& ux, double& uy) { ux = eps * x; uy = eps * y; });
+    std::vector<double> fx, fy;
+    m.internal_force(fx, fy);  // every bond has s = ε
+    if (eps < 0) EXPECT_EQ(m.num_broken_bonds(), 0) << "compression ε = " << eps;
+    else EXPECT_EQ(m.num_broken_bonds(), m.num_bonds());
+    m.set_displacement([](double, double, double& ux, double& uy) { ux = uy = 0; });
+    m.internal_force(fx, fy);
+    if (eps > 0) {
+      EXPECT_EQ(m.num_broken_bonds(), m.num_bonds()) << "breaking is irreversible";
+      EXPECT_EQ(max_abs(fx), 0.0);
+    }
+  }
+}
+
+TEST(Fracture, CriticalStretchFromFractureEnergy) {
+  PdConfig c = plate_config(1e-3, 10, 10);
+  c.fracture = true;
+  c.fracture_energy_J_m2 = 100;
+  const double d = 3e-3, E = c.youngs_modulus_Pa;
+  EXPECT_NEAR(PdModel(c).critical_stretch(), std::sqrt(4 * std::numbers::pi * 100 / (9 * E * d)), 1e-15);
+  c.dimension = Dimension::plane_strain;
+  EXPECT_NEAR(PdModel(c).critical_stretch(), std::sqrt(5 * std::numbers::pi * 100 / (12 * E * d)), 1e-15);
+}
+
+TEST(Fracture, PlatePulledApartBreaksAcross) {
+  PdConfig c = plate_config(1e-3, 40, 10);
+  c.fracture = true;
+  c.critical_stretch = 2e-3;
+  PdModel m(c);
+  const double llo[2] = {-1, -1}, lhi[2] = {0.003, 1}, rlo[2] = {0.037, -1}, rhi[2] = {1, 1};
+  const double v = 2.0;  // m/s, the two ends pulled apart
+  m.prescribe_velocity(m.nodes_in_box(llo, lhi), true, false, -v, 0);
+  m.prescribe_velocity(m.nodes_in_box(rlo, rhi), true, false, v, 0);
+  const double dt = 0.5 * m.stable_dt();
+  const double t_end = 4 * 2e-3 * 0.04 / (2 * v);  // end-to-end strain 4 s0
+  while (m.time_s() < t_end) m.step(dt);
+  m.check_finite();
+  EXPECT_GT(m.num_broken_bonds(), 0);
+  // Every row across the plate is cut: along each row the damage rises from ~0 to a peak.
+  const auto d = m.damage();
+  double dmax = 0;
+  for (double x : d) dmax = std::max(dmax, x);
+  EXPECT_GE(dmax, 0.5);
+  for (int row = 0; row < 10; ++row) {
+    double rmax = 0, rmin = 1;
+    for (int col = 4; col < 36; ++col) {
+      const int n = m.nearest_node((col + 0.5) * 1e-3, (row + 0.5) * 1e-3);
+      rmax = std::max(rmax, d[n]);
+      rmin = std::min(rmin, d[n]);
+    }
+    EXPECT_GE(rmax, 0.35) << "row " << row << " is not cut";
+    EXPECT_LE(rmin, 0.05) << "row " << row;
+  }
+  // The pieces separate: no intact bond spans the crack, the two halves move apart rigidly.
+  const int a = m.nearest_node(0.008, 0.005), b = m.nearest_node(0.032, 0.005);
+  EXPECT_LT(m.ux(a), 0);
+  EXPECT_GT(m.ux(b), 0);
+}
+
+// ---- the run: scene → model → output ----------------------------------------------------------
+
+TEST(StructureRun, ShippedBarSceneMeetsTheIssueTargets) {
+  auto scene = fsi::scene::Scene::load(FSI_SOURCE_DIR "/configs/pd_bar.toml");
+  auto cfg = read_run_config(scene.root().sub("structure"), FSI_SOURCE_DIR "/configs");
+  cfg.frames = 2;
+  const auto out = temp_dir("bar");
+  StructureRun run(cfg, out);
+  run.run();
+  const auto& s = run.summary();
+  EXPECT_LT(s["headline"]["midpoint_error"].get<double>(), 0.02);
+  EXPECT_LT(s["headline"]["period_error"].get<double>(), 0.005);
+  EXPECT_EQ(s["steps"].get<long>(), 8140);
+  EXPECT_GT(s["ns_per_bond_step"].get<double>(), 0);
+  EXPECT_TRUE(fs::exists(out / "structure.pvd"));
+  EXPECT_TRUE(fs::exists(out / "structure_watch.csv"));
+  fs::remove_all(out);
+}
+
+TEST(StructureRun, RefusesTooLargeTimeStepNamingBothBounds) {
+  auto scene = fsi::scene::Scene::load(FSI_SOURCE_DIR "/configs/pd_bar.toml");
+  auto cfg = read_run_config(scene.root().sub("structure"), FSI_SOURCE_DIR "/configs");
+  cfg.dt_s = 5e-7;
+  try {
+    StructureRun run(cfg, temp_dir("refuse"));
+    FAIL() << "accepted dt beyond the stable bound";
+  } catch (const TimeStepRefused& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("Silling-Askari"), std::string::npos) << m;
+    EXPECT_NE(m.find("sqrt(E/rho)"), std::string::npos) << m;
+    EXPECT_NE(m.find("force_dt"), std::string::npos) << m;
+  }
+  // Forced, the run blows up and the failure names step, node and field.
+  cfg.force_dt = true;
+  cfg.dt_s = 3 * 1.98e-7;
+  cfg.end_time_s = 1e-3;
+  cfg.check_every = 10;
+  cfg.frames = 0;
+  StructureRun run(cfg, temp_dir("explode"));
+  try {
+    run.run();
+    FAIL() << "an unstable run finished";
+  } catch (const NumericalFailure& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("step"), std::string::npos) << m;
+    EXPECT_NE(m.find("node"), std::string::npos) << m;
+  }
+}
+
+TEST(StructureRun, SceneTyposAreRefusedWithFileAndKey) {
+  auto scene = fsi::scene::Scene::parse(
+      "[structure]\nsolver='peridynamics'\ndimension='plane_stress'\nthickness_m=1e-3\nspacing_m=1e-3\n"
+      "youngs_modulus_Pa=1e9\ndensity_kg_m3=1000\nhorizn_factor=3\n[structure.geometry]\n"
+      "shapes=[{kind='rectangle',min_m=[0,0],max_m=[0.01,0.01]}]\n[structure.time]\nsteps=10\n",
+      "typo.toml");
+  try {
+    read_run_config(scene.root().sub("structure"), ".");
+    FAIL();
+  } catch (const fsi::scene::SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("horizn_factor"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("typo.toml"), std::string::npos) << e.what();
+  }
+}
