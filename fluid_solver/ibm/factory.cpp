@@ -106,9 +106,13 @@ std::unique_ptr<ImmersedBoundary> make_immersed_boundary(const scene::Table& flu
     opt.stats_window = ibm->number_or("stats_window", opt.stats_window, Range{0, 1, true, false});
     ibm->finish();
   }
+  // Pressure probes may also sit in a body table (the fluid reader refuses unknown [fluid] keys).
+  const std::vector<scene::Table> tables = fluid.tables("body");
+  for (const scene::Table& t : tables)
+    if (auto p = t.numbers_opt("dp_probes", 4); p && opt.dp_probes.empty()) opt.dp_probes = *p;
   auto ib = std::make_unique<ImmersedBoundary>(grid, opt);
   int index = 0;
-  for (const scene::Table& t : fluid.tables("body")) ib->add_body(read_body(t, grid, index++));
+  for (const scene::Table& t : tables) ib->add_body(read_body(t, grid, index++));
   return ib;
 }
 
