@@ -109,7 +109,10 @@ std::unique_ptr<ImmersedBoundary> make_immersed_boundary(const scene::Table& flu
   // Pressure probes may also sit in a body table (the fluid reader refuses unknown [fluid] keys).
   const std::vector<scene::Table> tables = fluid.tables("body");
   for (const scene::Table& t : tables)
-    if (auto p = t.numbers_opt("dp_probes", 4); p && opt.dp_probes.empty()) opt.dp_probes = *p;
+    if (auto p = t.numbers_opt("dp_probes", 4); p && opt.dp_probes.empty()) {
+      opt.dp_probes = *p;
+      opt.dp_extrapolation = t.string_or("dp_probe_mode", "surface", {"surface", "point"}) == "surface";
+    }
   auto ib = std::make_unique<ImmersedBoundary>(grid, opt);
   int index = 0;
   for (const scene::Table& t : tables) ib->add_body(read_body(t, grid, index++));

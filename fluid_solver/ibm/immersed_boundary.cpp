@@ -200,15 +200,41 @@ void ImmersedBoundary::apply(Field& u, Field& v, double dt_k, double t_k, int su
   acc_dt_ += dt_k;
 }
 
+double ImmersedBoundary::sample_pressure(const Field& p, double x, double y) const {
+  // Bilinear interpolation of the cell-centred pressure.
+  const double r = x / grid_.dx - 0.5, q = y / grid_.dy - 0.5;
+  const int i = std::clamp(int(std::floor(r)), -1, grid_.nx - 1), j = std::clamp(int(std::floor(q)), -1, grid_.ny - 1);
+  const double a = r - i, b = q - j;
+  return (1 - a) * (1 - b) * p(i, j) + a * (1 - b) * p(i + 1, j) + (1 - a) * b * p(i, j + 1) + a * b * p(i + 1, j + 1);
+}
+
+double ImmersedBoundary::surface_pressure(const Field& p, double x, double y) const {
+  // A probe on (or within 2h of) a closed body's surface: the regularised forcing smears the
+  // pressure jump over the kernel width, so extrapolate linearly along the outward normal from
+  // 2h and 3h outside the surface, where the field is undisturbed by the kernel.
+  const double h = std::max(grid_.dx, grid_.dy);
+  if (opt_.dp_extrapolation)
+    for (const auto& b : bodies_) {
+      if (!b->encloses_volume()) continue;
+      const double d = b->signed_distance(x, y);
+      if (std::fabs(d) > 2.0 * h) continue;
+      const double e = 1e-3 * h;
+      double nx = (b->signed_distance(x + e, y) - b->signed_distance(x - e, y)) / (2 * e);
+      double ny = (b->signed_distance(x, y + e) - b->signed_distance(x, y - e)) / (2 * e);
+      const double len = std::hypot(nx, ny);
+      if (!(len > 0)) continue;
+      nx /= len, ny /= len;
+      const double xs = x - d * nx, ys = y - d * ny;  // the surface point
+      const double p2 = sample_pressure(p, xs + 2 * h * nx, ys + 2 * h * ny);
+      const double p3 = sample_pressure(p, xs + 3 * h * nx, ys + 3 * h * ny);
+      return 3.0 * p2 - 2.0 * p3;
+    }
+  return sample_pressure(p, x, y);
+}
+
 double ImmersedBoundary::probe_dp(const Field& p) const {
   if (opt_.dp_probes.size() != 4) return 0;
-  auto at = [&](double x, double y) {  // bilinear interpolation of the cell-centred pressure
-    const double r = x / grid_.dx - 0.5, q = y / grid_.dy - 0.5;
-    const int i = std::clamp(int(std::floor(r)), -1, grid_.nx - 1), j = std::clamp(int(std::floor(q)), -1, grid_.ny - 1);
-    const double a = r - i, b = q - j;
-    return (1 - a) * (1 - b) * p(i, j) + a * (1 - b) * p(i + 1, j) + (1 - a) * b * p(i, j + 1) + a * b * p(i + 1, j + 1);
-  };
-  return at(opt_.dp_probes[0], opt_.dp_probes[1]) - at(opt_.dp_probes[2], opt_.dp_probes[3]);
+  return surface_pressure(p, opt_.dp_probes[0], opt_.dp_probes[1]) - surface_pressure(p, opt_.dp_probes[2], opt_.dp_probes[3]);
 }
 
 void ImmersedBoundary::end_step(const FlowView& flow) {
@@ -301,8 +327,12 @@ void ImmersedBoundary::add_summary(nlohmann::json& summary) const {
     const RigidBody& b = *bodies_[i];
     const SeriesStats cd = series_stats(t_series_, cd_series_[i], t_from);
     const SeriesStats cl = series_stats(t_series_, cl_series_[i], t_from);
-    const bool steady = cl.amplitude <= 1e-3 * std::max(std::fabs(cd.mean), 1e-12) &&
-                        cd.amplitude <= 1e-3 * std::max(std::fabs(cd.mean), 1e-12);
+    // Steady when both coefficients vary by less than 0.1% of Cd over the last quarter of the run.
+    const double t_tail = t_end - 0.25 * (t_end - (t_series_.empty() ? 0.0 : t_series_.front()));
+    const SeriesStats cd_tail = series_stats(t_series_, cd_series_[i], t_tail);
+    const SeriesStats cl_tail = series_stats(t_series_, cl_series_[i], t_tail);
+    const double tol = 1e-3 * std::max(std::fabs(cd_tail.mean), 1e-12);
+    const bool steady = cd_tail.amplitude <= tol && cl_tail.amplitude <= tol;
     nlohmann::json j;
     j["markers"] = b.group.m.size();
     j["forcing_iterations"] = b.group.iterations;

@@ -35,6 +35,7 @@ struct Options {
   std::vector<double> dp_probes;            // x1, y1, x2, y2: reports Δp = p(x1,y1) − p(x2,y2)
   std::string csv_name = "fluid_bodies";    // DIR/<csv_name>.csv
   std::string vtp_name = "fluid_markers";   // DIR/<vtp_name>.pvd, frames in DIR/<vtp_name>/
+  bool dp_extrapolation = true;             // probes on a body surface: extrapolate from outside
   double stats_window = 0.5;                // unsteady statistics over the last fraction of the run
 };
 
@@ -91,6 +92,8 @@ class ImmersedBoundary final : public ImmersedForcing {
   void force_groups(Field& u, Field& v, double dt_k, int substep, double t_k);
   void update_body(RigidBody& b, std::size_t index, const Field& u, const Field& v, double dt_k);
   double probe_dp(const Field& p) const;
+  double sample_pressure(const Field& p, double x, double y) const;
+  double surface_pressure(const Field& p, double x, double y) const;
   void open_csv(const std::string& dir);
 
   const Grid& grid_;
