@@ -1,0 +1,250 @@
+#!/usr/bin/env /usr/bin/python3
+"""IBM validation studies (issue 5). Runs build/bin/fsi-fluid on generated scenes and writes
+docs/ibm-study.md (tables), docs/ibm-study.json (raw figures) and docs/ibm-study.png
+(wall time against Cd error for Schäfer–Turek 2D-1).
+
+  scripts/study_ibm.py 2d1 --dh 10 20 40 [--end-time 5]   Schäfer–Turek 2D-1 resolution study
+  scripts/study_ibm.py cylinder                           document's cylinder in channel, Re 40/50, r_d = 0 / 0.3
+  scripts/study_ibm.py towed                              towed vs fixed cylinder
+  scripts/study_ibm.py settling                           settling disk (Glowinski et al. 2001)
+  scripts/study_ibm.py report                             rewrite docs/ from docs/ibm-study.json
+Every run's scene and output stay in build/study_ibm/<case>/.
+"""
+import argparse, json, math, os, re, subprocess, sys, time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BIN = ROOT / "build" / "bin" / "fsi-fluid"
+WORK = ROOT / "build" / "study_ibm"
+DOCS = ROOT / "docs"
+DB = DOCS / "ibm-study.json"
+CONFIGS = ROOT / "configs"
+
+ST_REF = {"cd": 5.57953523384, "cl": 0.010618948146, "dp": 0.11752016697}
+
+
+def load_db():
+    return json.loads(DB.read_text()) if DB.exists() else {}
+
+
+def save_db(db):
+    DB.write_text(json.dumps(db, indent=1, sort_keys=True) + "\n")
+
+
+def set_key(text, table, key, value):
+    """Replace `key = ...` inside [table] (first occurrence after the header)."""
+    start = text.index(f"[{table}]")
+    m = re.compile(rf"^{re.escape(key)}\s*=.*$", re.M).search(text, start)
+    assert m, (table, key)
+    return text[:m.start()] + f"{key} = {value}" + text[m.end():]
+
+
+def run_scene(name, text):
+    d = WORK / name
+    d.mkdir(parents=True, exist_ok=True)
+    scene = d / "scene.toml"
+    scene.write_text(text)
+    out = d / "out"
+    t0 = time.time()
+    p = subprocess.run([str(BIN), "--scene", str(scene), "--out", str(out)], capture_output=True, text=True)
+    wall = time.time() - t0
+    summ = json.loads((out / "fluid.summary.json").read_text())
+    if p.returncode != 0:
+        print(p.stderr[-2000:], file=sys.stderr)
+        raise SystemExit(f"{name}: fsi-fluid exited with {p.returncode}")
+    summ["_wall_s"] = wall
+    summ["_out"] = str(out)
+    return summ
+
+
+def study_2d1(args):
+    db = load_db()
+    base = (CONFIGS / "schafer_turek_2d1.toml").read_text()
+    rows = db.setdefault("2d1", {})
+    for dh in args.dh:
+        for rd in args.retraction:
+            text = set_key(base, "fluid.domain", "nx", 22 * dh)
+            text = set_key(text, "fluid.domain", "ny", 41 * dh // 10)
+            text = set_key(text, "fluid.time", "end_time", args.end_time)
+            text = set_key(text, "fluid.output", "interval", 0.0)
+            text = set_key(text, "[fluid.body]", "retraction", rd)
+            s = run_scene(f"2d1_dh{dh}_rd{rd}", text)
+            h = s["headline"]
+            row = {"dh": dh, "retraction": rd, "cells": s["cells"], "steps": s["steps"], "wall_s": s["wall_time_s"],
+                   "cd": h["cd"], "cl": h["cl"], "dp": h["dp"], "steady": s["ibm"]["bodies"]["cylinder"]["steady"],
+                   "slip": s["ibm"]["slip_error_last"], "end_time": args.end_time}
+            for k in ("cd", "cl", "dp"):
+                row[k + "_err_pct"] = 100 * (row[k] / ST_REF[k] - 1)
+            rows[f"{dh}_{rd}"] = row
+            print(json.dumps(row))
+            save_db(db)
+    report(db)
+
+
+def study_cylinder(args):
+    db = load_db()
+    rows = db.setdefault("cylinder", {})
+    for re_d, cfg in ((40, "cylinder_re40.toml"), (50, "cylinder_re50.toml")):
+        base = (CONFIGS / cfg).read_text()
+        for rd in (0.0, 0.3):
+            for scale in args.scale:
+                text = set_key(base, "[fluid.body]", "retraction", rd)
+                nx = int(re.search(r"nx = (\d+)", base).group(1)) * scale
+                ny = int(re.search(r"ny = (\d+)", base).group(1)) * scale
+                text = set_key(text, "fluid.domain", "nx", nx)
+                text = set_key(text, "fluid.domain", "ny", ny)
+                s = run_scene(f"cyl_re{re_d}_rd{rd}_x{scale}", text)
+                b = s["ibm"]["bodies"]["cylinder"]
+                rows[f"{re_d}_{rd}_{scale}"] = {"re": re_d, "retraction": rd, "nx": nx, "ny": ny, "cd": b["cd"],
+                                                "steady": b["steady"], "cd_amplitude": b["cd_amplitude"],
+                                                "wall_s": s["wall_time_s"], "steps": s["steps"]}
+                print(json.dumps(rows[f"{re_d}_{rd}_{scale}"]))
+                save_db(db)
+    report(db)
+
+
+def read_series(out, col):
+    import csv
+    with open(Path(out) / "fluid_bodies.csv") as f:
+        r = csv.DictReader(f)
+        t, y = [], []
+        for row in r:
+            t.append(float(row["t"]))
+            y.append(float(row[col]))
+    return t, y
+
+
+def study_towed(args):
+    import numpy as np
+    db = load_db()
+    fixed = run_scene("towed_fixed", (CONFIGS / "ibm_fixed_cylinder_uniform.toml").read_text())
+    towed = run_scene("towed_moving", (CONFIGS / "towed_cylinder.toml").read_text())
+    tf, cf = read_series(fixed["_out"], "cylinder_cd")
+    tt, ct = read_series(towed["_out"], "cylinder_cd")
+    t_end = min(tf[-1], tt[-1])
+    t0 = 0.5 * t_end
+    grid = np.linspace(t0, t_end, 2000)
+    a = np.interp(grid, tf, cf)
+    b = np.interp(grid, tt, ct)
+    # Drag of the towed body is opposite to its motion (-x): compare magnitudes.
+    b = -b
+    diff = b - a
+    row = {"cd_fixed_mean": float(a.mean()), "cd_towed_mean": float(b.mean()),
+           "rel_diff_pct": float(100 * (b.mean() / a.mean() - 1)),
+           "cd_fixed_final": float(a[-1]), "cd_towed_final": float(b[-1]),
+           "towed_std_over_mean_pct": float(100 * diff.std() / a.mean()),
+           "window": [t0, t_end], "wall_fixed_s": fixed["wall_time_s"], "wall_towed_s": towed["wall_time_s"]}
+    db["towed"] = row
+    print(json.dumps(row))
+    save_db(db)
+    report(db)
+
+
+def study_settling(args):
+    db = load_db()
+    s = run_scene("settling_disk", (CONFIGS / "settling_disk.toml").read_text())
+    t, v = read_series(s["_out"], "disk_v")
+    vmin = min(v)
+    d, nu = 0.25, 0.01
+    row = {"terminal_velocity": -vmin, "re_terminal": -vmin * d / nu, "final_velocity": -v[-1],
+           "re_final": -v[-1] * d / nu, "t_end": t[-1], "wall_s": s["wall_time_s"], "steps": s["steps"]}
+    db["settling"] = row
+    print(json.dumps(row))
+    save_db(db)
+    report(db)
+
+
+def report(db=None, _args=None):
+    db = db or load_db()
+    L = ["# IBM validation study (generated by scripts/study_ibm.py)", "",
+         "All figures below come from runs of `build/bin/fsi-fluid` made by this script on the 2-core, shared",
+         "development machine (other jobs running: wall times are upper bounds).", ""]
+    if "2d1" in db:
+        L += ["## Schäfer & Turek 2D-1 (Re = 20), steady state by time marching (adaptive Δt, CFL 0.8)", "",
+              f"References: Cd = {ST_REF['cd']}, Cl = {ST_REF['cl']}, Δp = {ST_REF['dp']}.", "",
+              "| D/h | r_d | cells | steps | t_end | wall [s] | Cd | err Cd | Cl | err Cl | Δp | err Δp | steady | slip |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+        rows = sorted(db["2d1"].values(), key=lambda r: (r["retraction"], r["dh"]))
+        for r in rows:
+            L.append(f"| {r['dh']} | {r['retraction']} | {r['cells']} | {r['steps']} | {r['end_time']} | {r['wall_s']:.1f} | "
+                     f"{r['cd']:.5f} | {r['cd_err_pct']:+.3f}% | {r['cl']:.5f} | {r['cl_err_pct']:+.1f}% | {r['dp']:.5f} | "
+                     f"{r['dp_err_pct']:+.2f}% | {r['steady']} | {r['slip']:.2g} |")
+        # Observed order from consecutive resolutions (retraction 0.3).
+        r3 = [r for r in rows if r["retraction"] == 0.3]
+        orders = []
+        for a, b in zip(r3, r3[1:]):
+            ea, eb = abs(a["cd"] - ST_REF["cd"]), abs(b["cd"] - ST_REF["cd"])
+            if ea > 0 and eb > 0:
+                orders.append(f"D/h {a['dh']}→{b['dh']}: {math.log(ea / eb) / math.log(b['dh'] / a['dh']):.2f}")
+        if orders:
+            L += ["", "Observed order of the Cd error (r_d = 0.3): " + "; ".join(orders) + "."]
+        L += ["", "![wall time vs Cd error](ibm-study.png)", ""]
+        plot(rows)
+    if "cylinder" in db:
+        L += ["## Cylinder in a channel (the document's case, seed §3)", "",
+              "| Re | r_d | grid | Cd | steady | wall [s] | document |", "|---|---|---|---|---|---|---|"]
+        for r in sorted(db["cylinder"].values(), key=lambda r: (r["re"], r["nx"], r["retraction"])):
+            doc = "6.00" if r["re"] == 40 else "5.55"
+            L.append(f"| {r['re']} | {r['retraction']} | {r['nx']}×{r['ny']} | {r['cd']:.4f} | {r['steady']} | {r['wall_s']:.1f} | {doc} |")
+        L.append("")
+    if "towed" in db:
+        r = db["towed"]
+        L += ["## Towed cylinder vs fixed cylinder in a uniform stream (Re = 20, D/h = 10)", "",
+              f"Window t ∈ [{r['window'][0]:.1f}, {r['window'][1]:.1f}] (same time after the impulsive start):",
+              f"mean Cd fixed {r['cd_fixed_mean']:.4f}, towed {r['cd_towed_mean']:.4f} → difference {r['rel_diff_pct']:+.2f}%;",
+              f"force oscillation of the towed body (std of Cd_towed − Cd_fixed over mean Cd): {r['towed_std_over_mean_pct']:.2f}%.", ""]
+    if "settling" in db:
+        r = db["settling"]
+        L += ["## Settling disk (Glowinski et al. 2001 set-up)", "",
+              f"Peak settling velocity {r['terminal_velocity']:.4f} cm/s → Re = {r['re_terminal']:.2f}; at t = {r['t_end']:.2f}: "
+              f"{r['final_velocity']:.4f} cm/s (Re = {r['re_final']:.2f}).", ""]
+    (DOCS / "ibm-study.md").write_text("\n".join(L) + "\n")
+
+
+def plot(rows):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    for rd, mk in ((0.3, "o-"), (0.0, "s--")):
+        rr = [r for r in rows if r["retraction"] == rd]
+        if rr:
+            ax.loglog([r["wall_s"] for r in rr], [abs(r["cd_err_pct"]) for r in rr], mk, label=f"IBM, r_d = {rd}")
+            for r in rr:
+                ax.annotate(f"D/h={r['dh']}", (r["wall_s"], abs(r["cd_err_pct"])), fontsize=8)
+    of = [(0.3, 0.8, 0.21, "1.4k"), (9, 20, 0.019, "20k"), (156, 288, 0.0006, "77k")]
+    for lo, hi, e, n in of:
+        ax.plot([lo, hi], [e, e], "k-", lw=3)
+        ax.annotate(f"OpenFOAM simpleFoam {n} cells", (hi, e), fontsize=7)
+    ax.set_xlabel("wall time [s] (2 shared cores)")
+    ax.set_ylabel("|Cd error| [%]")
+    ax.set_title("Schäfer–Turek 2D-1: cost against drag error")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(DOCS / "ibm-study.png", dpi=120)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    a = sub.add_parser("2d1")
+    a.add_argument("--dh", type=int, nargs="+", default=[10, 20, 40])
+    a.add_argument("--retraction", type=float, nargs="+", default=[0.3])
+    a.add_argument("--end-time", type=float, default=5.0)
+    a.set_defaults(fn=study_2d1)
+    c = sub.add_parser("cylinder")
+    c.add_argument("--scale", type=int, nargs="+", default=[1])
+    c.set_defaults(fn=study_cylinder)
+    sub.add_parser("towed").set_defaults(fn=study_towed)
+    sub.add_parser("settling").set_defaults(fn=study_settling)
+    sub.add_parser("report").set_defaults(fn=lambda a: report())
+    args = ap.parse_args()
+    if not BIN.exists():
+        raise SystemExit(f"{BIN} not found: build first (cmake --build build --target fsi-fluid)")
+    WORK.mkdir(parents=True, exist_ok=True)
+    args.fn(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Runs the whole IBM study (scripts/study_ibm.py) in the background-friendly order, cheapest first.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=/usr/bin/python3
+$PY scripts/study_ibm.py cylinder
+$PY scripts/study_ibm.py towed
+$PY scripts/study_ibm.py settling
+$PY scripts/study_ibm.py 2d1 --dh 10 20 40 --retraction 0.3 0.0
