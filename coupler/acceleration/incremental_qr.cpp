@@ -1,0 +1,159 @@
+#include "fsi/acceleration/incremental_qr.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace fsi::acceleration {
+
+namespace {
+// Givens rotation [c s; −s c] with [c s; −s c]·[a; b] = [ρ; 0] (GvL Alg. 5.1.3, ρ ≥ 0).
+inline void givens(double a, double b, double& c, double& s, double& rho) {
+  rho = std::hypot(a, b);
+  if (rho == 0.0) {
+    c = 1.0, s = 0.0;
+  } else {
+    c = a / rho, s = b / rho;
+  }
+}
+}  // namespace
+
+void IncrementalQR::resize(Eigen::Index rows, Eigen::Index capacity) {
+  if (rows < 0 || capacity < 0) throw std::invalid_argument("IncrementalQR: negative size");
+  q_.setZero(rows, capacity);
+  r_.setZero(capacity, capacity);
+  s_.setZero(capacity), s2_.setZero(capacity), gc_.setZero(capacity), gs_.setZero(capacity);
+  u_.setZero(rows);
+  cols_ = 0;
+}
+
+// One pass over the rows of Q: optionally write the new column (new_col/rho) at index `last`,
+// then apply the rotations stored in gc_/gs_ to column pairs (i−1, i) for i = last..first+1
+// (descending, insert) or (j, j+1) for j = first..last−1 (ascending, remove).
+void IncrementalQR::rotate_q(Eigen::Index first, Eigen::Index last, bool descending, const double* new_col) {
+  const Eigen::Index n = q_.rows();
+  const double* c = gc_.data();
+  const double* s = gs_.data();
+  for (Eigen::Index p = 0; p < n; ++p) {
+    double* row = q_.row(p).data();
+    if (new_col) row[last] = new_col[p];
+    if (descending) {
+      for (Eigen::Index i = last; i > first; --i) {
+        const double x = row[i - 1], y = row[i];
+        row[i - 1] = c[i] * x + s[i] * y;
+        row[i] = -s[i] * x + c[i] * y;
+      }
+    } else {
+      for (Eigen::Index j = first; j < last; ++j) {
+        const double x = row[j], y = row[j + 1];
+        row[j] = c[j] * x + s[j] * y;
+        row[j + 1] = -s[j] * x + c[j] * y;
+      }
+    }
+  }
+}
+
+void IncrementalQR::insert(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v) {
+  const Eigen::Index m = cols_, n = q_.rows();
+  if (v.size() != n)
+    throw std::invalid_argument("IncrementalQR::insert: column has " + std::to_string(v.size()) +
+                                " rows, the factorisation " + std::to_string(n));
+  if (k < 0 || k > m) throw std::out_of_range("IncrementalQR::insert: position " + std::to_string(k));
+  if (m >= capacity() || m >= n)
+    throw std::length_error("IncrementalQR::insert: full (" + std::to_string(m) +
+                            " columns); remove one first");
+  auto Q = q_.leftCols(m);
+  auto s = s_.head(m);
+
+  // Gram–Schmidt: v = Q s + ρ q, re-orthogonalised once if cancellation lost digits (DGKS, 1/√2).
+  const double v_norm = v.norm();
+  u_ = v;
+  if (m > 0) {
+    s.noalias() = Q.transpose() * v;
+    u_.noalias() -= Q * s;
+  }
+  double rho = u_.norm();
+  if (m > 0 && rho < M_SQRT1_2 * v_norm) {
+    auto s2 = s2_.head(m);
+    s2.noalias() = Q.transpose() * u_;
+    u_.noalias() -= Q * s2;
+    s += s2;
+    rho = u_.norm();
+  }
+  double q_scale;  // q = u_ · q_scale
+  if (!(rho > 1e-14 * v_norm)) {
+    // v is in span(Q) to round-off: R gets ρ = 0, and Q is completed with the unit vector
+    // closest to orthogonal to span(Q) (the coordinate direction with the smallest row of Q).
+    Eigen::Index p = 0;
+    Q.rowwise().squaredNorm().minCoeff(&p);
+    u_.setZero();
+    u_(p) = 1.0;
+    for (int pass = 0; pass < 2 && m > 0; ++pass) {
+      auto s2 = s2_.head(m);
+      s2.noalias() = Q.transpose() * u_;
+      u_.noalias() -= Q * s2;
+    }
+    rho = 0.0;
+    q_scale = 1.0 / u_.norm();
+  } else {
+    q_scale = 1.0 / rho;
+  }
+  u_ *= q_scale;
+
+  // R̂ = [R s; 0 ρ] with the new column moved to position k: columns k..m−1 shift right.
+  for (Eigen::Index j = m - 1; j >= k; --j) {
+    r_.col(j + 1).head(j + 1) = r_.col(j).head(j + 1);
+    r_(j + 1, j + 1) = 0.0;
+  }
+  for (Eigen::Index j = 0; j < k; ++j) r_(m, j) = 0.0;
+  r_.col(k).head(m) = s;
+  r_(m, k) = rho;
+  // Zero column k below its diagonal from the bottom: rotation on rows (i−1, i), i = m..k+1.
+  for (Eigen::Index i = m; i > k; --i) {
+    double c, sn, h;
+    givens(r_(i - 1, k), r_(i, k), c, sn, h);
+    gc_(i) = c, gs_(i) = sn;
+    r_(i - 1, k) = h, r_(i, k) = 0.0;
+    for (Eigen::Index j = i; j <= m; ++j) {  // columns left of i are zero in both rows
+      const double x = r_(i - 1, j), y = r_(i, j);
+      r_(i - 1, j) = c * x + sn * y;
+      r_(i, j) = -sn * x + c * y;
+    }
+  }
+  // Q̂ = [Q q] Gᵀ, in one pass over the rows.
+  rotate_q(k, m, true, u_.data());
+  cols_ = m + 1;
+}
+
+void IncrementalQR::remove(Eigen::Index k) {
+  const Eigen::Index m = cols_;
+  if (k < 0 || k >= m) throw std::out_of_range("IncrementalQR::remove: column " + std::to_string(k) +
+                                               " of " + std::to_string(m));
+  // Drop column k of R: the columns right of it shift left and gain a subdiagonal entry.
+  for (Eigen::Index j = k; j < m - 1; ++j) r_.col(j).head(j + 2) = r_.col(j + 1).head(j + 2);
+  for (Eigen::Index j = k; j < m - 1; ++j) {
+    double c, sn, h;
+    givens(r_(j, j), r_(j + 1, j), c, sn, h);
+    gc_(j) = c, gs_(j) = sn;
+    r_(j, j) = h, r_(j + 1, j) = 0.0;
+    for (Eigen::Index l = j + 1; l < m - 1; ++l) {
+      const double x = r_(j, l), y = r_(j + 1, l);
+      r_(j, l) = c * x + sn * y;
+      r_(j + 1, l) = -sn * x + c * y;
+    }
+  }
+  if (k < m - 1) rotate_q(k, m - 1, false, nullptr);
+  for (Eigen::Index j = 0; j < m; ++j) r_(m - 1, j) = 0.0;  // keep the unused row clean
+  cols_ = m - 1;
+}
+
+void IncrementalQR::apply_qt(Eigen::Ref<const Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> z) const {
+  z.noalias() = q_.leftCols(cols_).transpose() * y;
+}
+
+void IncrementalQR::solve_r(Eigen::Ref<Eigen::VectorXd> z) const {
+  r_.topLeftCorner(cols_, cols_).triangularView<Eigen::Upper>().solveInPlace(z);
+}
+
+}  // namespace fsi::acceleration
