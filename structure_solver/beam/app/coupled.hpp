@@ -1,0 +1,22 @@
+// The coupled run of fsi-beam: the only place where beam data becomes coupling messages
+// (through fsi::Participant, protocol/participant/participant.hpp).
+#pragma once
+#include <stdexcept>
+
+#include "beam_app.hpp"
+
+namespace fsi::beam_app {
+
+// Any failure of the coupling itself (peer died, protocol error, timeout): exit code 4.
+class CouplingFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// The participant loop: surface points and volumes declared at the handshake; reads the body-force
+// density (N/m³) on them, writes their displacements (m) and velocities (m/s); save/restore of the
+// beam state on implicit iterations. Returns the exit code.
+int run_coupled(const BeamScene& sc, const std::filesystem::path& out_dir, const std::string& name,
+                const std::string& endpoint, io::PartSummary& summary);
+
+}  // namespace fsi::beam_app

@@ -1,0 +1,78 @@
+// fsi-beam --scene FILE.toml --out DIR [--endpoint tcp://127.0.0.1:PORT] [--name NAME] [--check]
+// The co-rotational beam as a structure participant (docs/beam.md, docs/conventions.md).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+#include "beam_app.hpp"
+#include "coupled.hpp"
+
+namespace {
+constexpr int exit_runtime = 1, exit_bad_scene = 2, exit_numerical = 3, exit_coupling = 4;
+}
+
+int main(int argc, char** argv) {
+  CLI::App app{"fsi-beam: 2D co-rotational beam structure participant"};
+  std::string scene_path, out_dir, endpoint, name = "structure";
+  bool check = false;
+  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
+  app.add_option("--out", out_dir, "output directory");
+  app.add_option("--endpoint", endpoint, "coupler endpoint; absent: standalone run");
+  app.add_option("--name", name, "participant name (output file prefix)");
+  app.add_flag("--check", check, "validate the [structure] section and exit");
+  CLI11_PARSE(app, argc, argv);
+
+  fsi::beam_app::BeamScene sc;
+  bool coupled = false;
+  try {
+    const auto scene = fsi::scene::Scene::load(scene_path);
+    const auto root = scene.root();
+    coupled = root.has("coupling");
+    if (!coupled && !endpoint.empty())
+      throw fsi::scene::SceneError(scene_path + ": --endpoint given but the scene has no [coupling] table");
+    if (coupled && endpoint.empty() && !check)
+      throw fsi::scene::SceneError(scene_path + ": the scene has a [coupling] table; run it with ./fsi run (the "
+                                   "launcher passes --endpoint) or remove [coupling] for a standalone run");
+    sc = fsi::beam_app::read_beam_scene(root.sub("structure"), coupled);
+    (void)fsi::beam_app::make_run(sc);  // the model's own checks (geometry, material)
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fsi-beam: %s\n", e.what());
+    return exit_bad_scene;
+  }
+  if (check) return 0;
+  if (out_dir.empty()) {
+    std::fprintf(stderr, "fsi-beam: --out DIR is required for a run\n");
+    return exit_bad_scene;
+  }
+
+  std::filesystem::create_directories(out_dir);
+  fsi::io::PartSummary summary;
+  fsi::io::Progress clock;
+  int code = 0;
+  std::string status = "ok", error;
+  try {
+    code = coupled ? fsi::beam_app::run_coupled(sc, out_dir, name, endpoint, summary)
+                   : fsi::beam_app::run_standalone(sc, out_dir, name, summary);
+  } catch (const fsi::beam::NumericalError& e) {
+    code = exit_numerical;
+    error = e.what();
+  } catch (const fsi::beam_app::CouplingFailure& e) {
+    code = exit_coupling;
+    error = e.what();
+  } catch (const std::exception& e) {
+    code = exit_runtime;
+    error = e.what();
+  }
+  if (code != 0) {
+    status = "failed";
+    std::fprintf(stderr, "fsi-beam: %s\n", error.c_str());
+  }
+  try {
+    summary.write(out_dir, name, status, error, clock.elapsed_s());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fsi-beam: cannot write the summary: %s\n", e.what());
+    if (code == 0) code = exit_runtime;
+  }
+  return code;
+}
