@@ -78,11 +78,40 @@ def run(binary, text, tag, work):
     return s
 
 
+def bench_table(path):
+    """Google Benchmark JSON of bench_fluid → markdown (wall and CPU time per cell per call)."""
+    with open(path) as f:
+        b = json.load(f)
+    ctx = b.get("context", {})
+    out = ["## bench_fluid", "",
+           f"`build/bin/bench_fluid --benchmark_out={os.path.basename(path)} --benchmark_out_format=json`, "
+           f"{ctx.get('num_cpus', '?')} CPUs, load average {ctx.get('load_avg', '?')} at the start (shared machine:"
+           " wall time includes waiting for a core; CPU time is the process's own). Lid-driven box, walls on all"
+           " sides (REDFT10/01 in x + Thomas in y).", "",
+           "| benchmark | n² | threads | wall ms | CPU ms | wall ns/cell | CPU ns/cell |",
+           "| --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    cpu = {}
+    for r in b["benchmarks"]:
+        name = r["name"].split("/")[0].replace("BM_", "")
+        parts = dict(p.split(":") for p in r["name"].split("/")[1:] if ":" in p)
+        n, t = int(parts["n"]), int(parts["threads"])
+        scale = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[r.get("time_unit", "ns")]
+        wall, c = r["real_time"] * scale, r["cpu_time"] * scale
+        cpu[(name, n, t)] = c
+        out.append(f"| {name} | {n} | {t} | {wall:.3f} | {c:.3f} | {wall * 1e6 / n / n:.1f} | {c * 1e6 / n / n:.1f} |")
+    out += ["", "Poisson solve / its bare transforms (CPU time):"]
+    for (name, n, t), c in sorted(cpu.items()):
+        if name == "PoissonSolve" and ("PoissonBareTransforms", n, t) in cpu:
+            out.append(f"- {n}², {t} thread(s): {c / cpu[('PoissonBareTransforms', n, t)]:.2f}×")
+    return out + [""]
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller grids (a minute)")
     ap.add_argument("--bin", default=os.path.join(ROOT, "build", "bin", "fsi-fluid"))
     ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
+    ap.add_argument("--bench", help="bench_fluid --benchmark_out=FILE.json result to tabulate as well")
     a = ap.parse_args()
     tg_sizes = [16, 32, 64, 128] if a.quick else [16, 32, 64, 128, 256, 512]
     pois_sizes = [10, 20, 40] if a.quick else [10, 20, 40, 80]
@@ -125,8 +154,11 @@ def main():
         prev[key] = (cells, e)
         lines.append(f"| {case} | {var} | {cells} | {s['steps']} | {s['wall_time_s']:.2f} | {s['cpu_time_s']:.2f} | "
                      f"{s['ns_per_cell_step']:.0f} | {e:.3e} | {order} |")
+    lines += ["", "![wall time against error](fluid-study.png)", ""]
+    if a.bench:
+        lines += bench_table(a.bench)
     with open(os.path.join(a.out, "fluid-study.md"), "w") as f:
-        f.write("\n".join(lines) + "\n\n![wall time against error](fluid-study.png)\n")
+        f.write("\n".join(lines) + "\n")
 
     import matplotlib
     matplotlib.use("Agg")

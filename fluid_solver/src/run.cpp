@@ -282,7 +282,8 @@ void FluidRun::write_monitors() {
 
 void FluidRun::write_frame() {
   const FlowSolver& S = *solver_;
-  if (forcing_) forcing_->write_output(out_.string(), pvd_.frames(), S.view(last_dt_));
+  if (forcing_) forcing_->write_output(out_.string(), frame_, S.view(last_dt_));
+  ++frame_;
   last_frame_t_ = S.time();
   if (!pvd_.enabled()) return;
   const Grid& g = S.grid();

@@ -207,6 +207,38 @@ TEST(Manufactured, WallBoundedBoxWithConvectionIsSecondOrder) {
   }
 }
 
+TEST(Manufactured, TemporalOrderReported) {
+  // Walls, a time-dependent body force and a convective term the pressure cannot absorb: the
+  // splitting error of the projection shows here (Taylor–Green hides it).
+  auto base = parse(manufactured_box);
+  base.flow.nx = base.flow.ny = 24;
+  base.time.cfl = 0;
+  base.time.end_time = 0.4;
+  auto run_dt = [&](double dt) {
+    auto s = base;
+    s.time.dt = dt;
+    auto run = std::make_unique<FluidRun>(s);
+    run->run_until(s.time.end_time);
+    return run;
+  };
+  const double dt0 = 0.01;
+  auto ref = run_dt(dt0 / 16);
+  std::vector<double> err;
+  for (double dt : {dt0, dt0 / 2, dt0 / 4}) {
+    auto r = run_dt(dt);
+    double e = 0;
+    const Grid& g = r->solver().grid();
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) e = std::max(e, std::abs(r->solver().u()(i, j) - ref->solver().u()(i, j)));
+    err.push_back(e);
+  }
+  for (std::size_t k = 1; k < err.size(); ++k) {
+    const double order = std::log2(err[k - 1] / err[k]);
+    std::printf("manufactured temporal order %zu: %.3f (errors %.3e -> %.3e)\n", k, order, err[k - 1], err[k]);
+    EXPECT_GT(order, 1.8);
+  }
+}
+
 // ---- invariants of a step ------------------------------------------------------------------------
 TEST(Projection, DivergenceIsAtRoundOffForEveryBoundaryMix) {
   std::vector<BoundaryConditions> mixes(3);

@@ -119,6 +119,7 @@ class FluidRun {
   std::unique_ptr<io::Progress> progress_;
   double next_output_t_ = 0;
   double last_frame_t_ = -1;
+  int frame_ = 0;  // frames written (also when vtk = false: the forcing's own output counts them)
   double last_dt_ = 0;
   double max_div_ = 0, max_div_rel_ = 0;
   double step_wall_s_ = 0;
