@@ -145,7 +145,7 @@ def study_settling(args):
     s = run_scene("settling_disk", (CONFIGS / "settling_disk.toml").read_text())
     t, v = read_series(s["_out"], "disk_v")
     vmin = min(v)
-    d, nu = 0.25, 0.01
+    d, nu = 0.25, 0.1  # configs/settling_disk.toml: cm, cm²/s
     row = {"terminal_velocity": -vmin, "re_terminal": -vmin * d / nu, "final_velocity": -v[-1],
            "re_final": -v[-1] * d / nu, "t_end": t[-1], "wall_s": s["wall_time_s"], "steps": s["steps"]}
     db["settling"] = row
@@ -195,7 +195,7 @@ def report(db=None, _args=None):
               f"force oscillation of the towed body (std of Cd_towed − Cd_fixed over mean Cd): {r['towed_std_over_mean_pct']:.2f}%.", ""]
     if "settling" in db:
         r = db["settling"]
-        L += ["## Settling disk (Glowinski et al. 2001 set-up)", "",
+        L += ["## Settling disk (Glowinski et al. 2001 set-up, ρ_p/ρ_f = 1.25, ν = 0.1 cm²/s, D/h = 16)", "", "Published maximum Re about 17 (Glowinski et al. 2001; Wang et al. 2008), not checked against the papers here.", "",
               f"Peak settling velocity {r['terminal_velocity']:.4f} cm/s → Re = {r['re_terminal']:.2f}; at t = {r['t_end']:.2f}: "
               f"{r['final_velocity']:.4f} cm/s (Re = {r['re_final']:.2f}).", ""]
     (DOCS / "ibm-study.md").write_text("\n".join(L) + "\n")
