@@ -1,6 +1,7 @@
 #include "fsi/acceleration/incremental_qr.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -21,11 +22,26 @@ inline void givens(double a, double b, double& c, double& s, double& rho) {
 
 void IncrementalQR::resize(Eigen::Index rows, Eigen::Index capacity) {
   if (rows < 0 || capacity < 0) throw std::invalid_argument("IncrementalQR: negative size");
-  q_.setZero(rows, capacity);
-  r_.setZero(capacity, capacity);
-  s_.setZero(capacity), s2_.setZero(capacity), gc_.setZero(capacity), gs_.setZero(capacity);
+  capacity_ = capacity;
+  const Eigen::Index alloc = std::min<Eigen::Index>(capacity, 16);
+  q_.setZero(rows, alloc);
+  r_.setZero(alloc, alloc);
+  s_.setZero(alloc), s2_.setZero(alloc), gc_.setZero(alloc), gs_.setZero(alloc), z_.setZero(alloc);
+  sz_.setZero(alloc, 2);
   u_.setZero(rows);
+  vy_.setZero(rows, 2);
   cols_ = 0;
+  tracking_ = false;
+}
+
+void IncrementalQR::grow() {
+  const Eigen::Index alloc = std::min<Eigen::Index>(capacity_, std::max<Eigen::Index>(1, 2 * q_.cols()));
+  q_.conservativeResize(Eigen::NoChange, alloc);
+  r_.conservativeResize(alloc, alloc);
+  for (auto* v : {&s_, &s2_, &gc_, &gs_, &z_}) v->conservativeResize(alloc);
+  sz_.conservativeResize(alloc, 2);
+  r_.rightCols(alloc - cols_).setZero();
+  r_.bottomRows(alloc - cols_).setZero();
 }
 
 // One pass over the rows of Q: optionally write the new column (new_col/rho) at index `last`,
@@ -55,6 +71,20 @@ void IncrementalQR::rotate_q(Eigen::Index first, Eigen::Index last, bool descend
 }
 
 void IncrementalQR::insert(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v) {
+  insert_impl(k, v, nullptr);
+  tracking_ = false;
+}
+
+void IncrementalQR::insert_tracking(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v,
+                                    Eigen::Ref<const Eigen::VectorXd> y) {
+  if (y.size() != q_.rows())
+    throw std::invalid_argument("IncrementalQR::insert_tracking: y has " + std::to_string(y.size()) + " rows");
+  insert_impl(k, v, &y);
+  tracking_ = true;
+}
+
+void IncrementalQR::insert_impl(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v,
+                                const Eigen::Ref<const Eigen::VectorXd>* y) {
   const Eigen::Index m = cols_, n = q_.rows();
   if (v.size() != n)
     throw std::invalid_argument("IncrementalQR::insert: column has " + std::to_string(v.size()) +
@@ -63,14 +93,23 @@ void IncrementalQR::insert(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v) 
   if (m >= capacity() || m >= n)
     throw std::length_error("IncrementalQR::insert: full (" + std::to_string(m) +
                             " columns); remove one first");
+  if (m >= q_.cols()) grow();
   auto Q = q_.leftCols(m);
   auto s = s_.head(m);
 
   // Gram–Schmidt: v = Q s + ρ q, re-orthogonalised once if cancellation lost digits (DGKS, 1/√2).
+  // With tracking, the same pass over Q gives z = Qᵀ y: [s z] = Qᵀ [v y].
   const double v_norm = v.norm();
   u_ = v;
   if (m > 0) {
-    s.noalias() = Q.transpose() * v;
+    if (y) {
+      vy_.col(0) = v, vy_.col(1) = *y;
+      sz_.topRows(m).noalias() = Q.transpose() * vy_;
+      s = sz_.col(0).head(m);
+      z_.head(m) = sz_.col(1).head(m);
+    } else {
+      s.noalias() = Q.transpose() * v;
+    }
     u_.noalias() -= Q * s;
   }
   double rho = u_.norm();
@@ -100,6 +139,7 @@ void IncrementalQR::insert(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v) 
     q_scale = 1.0 / rho;
   }
   u_ *= q_scale;
+  if (y) z_(m) = u_.dot(*y);  // qᵀ y, directly (no cancellation)
 
   // R̂ = [R s; 0 ρ] with the new column moved to position k: columns k..m−1 shift right.
   for (Eigen::Index j = m - 1; j >= k; --j) {
@@ -116,9 +156,14 @@ void IncrementalQR::insert(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v) 
     gc_(i) = c, gs_(i) = sn;
     r_(i - 1, k) = h, r_(i, k) = 0.0;
     for (Eigen::Index j = i; j <= m; ++j) {  // columns left of i are zero in both rows
-      const double x = r_(i - 1, j), y = r_(i, j);
-      r_(i - 1, j) = c * x + sn * y;
-      r_(i, j) = -sn * x + c * y;
+      const double a = r_(i - 1, j), b = r_(i, j);
+      r_(i - 1, j) = c * a + sn * b;
+      r_(i, j) = -sn * a + c * b;
+    }
+    if (y) {  // Q_newᵀ y = G Q̂ᵀ y
+      const double a = z_(i - 1), b = z_(i);
+      z_(i - 1) = c * a + sn * b;
+      z_(i) = -sn * a + c * b;
     }
   }
   // Q̂ = [Q q] Gᵀ, in one pass over the rows.
@@ -141,6 +186,11 @@ void IncrementalQR::remove(Eigen::Index k) {
       const double x = r_(j, l), y = r_(j + 1, l);
       r_(j, l) = c * x + sn * y;
       r_(j + 1, l) = -sn * x + c * y;
+    }
+    if (tracking_) {
+      const double a = z_(j), b = z_(j + 1);
+      z_(j) = c * a + sn * b;
+      z_(j + 1) = -sn * a + c * b;
     }
   }
   if (k < m - 1) rotate_q(k, m - 1, false, nullptr);

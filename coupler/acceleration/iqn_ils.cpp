@@ -46,17 +46,19 @@ class IqnIls final : public Acceleration {
 
   void do_iterate(ConstVectorRef x, ConstVectorRef x_tilde, VectorRef x_next) override {
     r_ = x_tilde - x;
+    bool projected = false;  // z = Qᵀ r_k known from the insertion
     if (have_previous_) {
       // New newest column: v = r_k − r_{k−1} into V (QR), w = x̃_k − x̃_{k−1} into W.
       while (qr_.cols() >= capacity_) remove_column(qr_.cols() - 1);  // oldest
       v_ = r_ - r_prev_;
-      qr_.insert(0, v_);
+      qr_.insert_tracking(0, v_, r_);  // also Qᵀ r_k, from the same pass over Q
       const int slot = free_slots_.back();
       free_slots_.pop_back();
       w_store_.col(slot) = x_tilde - x_tilde_prev_;
       w_slot_.insert(w_slot_.begin(), slot);
       ++window_columns_.front();
       apply_filter();
+      projected = qr_.tracking();
     }
     r_prev_ = r_;
     x_tilde_prev_ = x_tilde;
@@ -68,7 +70,10 @@ class IqnIls final : public Acceleration {
       return;
     }
     auto alpha = z_.head(m);
-    qr_.apply_qt(r_, alpha);   // Qᵀ r_k
+    if (projected)
+      alpha = qr_.tracked();   // Qᵀ r_k, kept through insert and filter
+    else
+      qr_.apply_qt(r_, alpha);
     qr_.solve_r(alpha);        // R⁻¹ Qᵀ r_k
     x_next = x_tilde;
     for (Eigen::Index j = 0; j < m; ++j)  // x̃_k + W α, α = −R⁻¹ Qᵀ r_k

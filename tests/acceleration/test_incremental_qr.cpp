@@ -64,6 +64,29 @@ TEST(IncrementalQR, InsertsAndRemovalsEqualAFreshQR) {
   }
 }
 
+// insert_tracking() keeps z = Qᵀ y up to date through later removals (IQN's fused projection).
+TEST(IncrementalQR, TrackedProjectionEqualsQtY) {
+  const Eigen::Index n = 50;
+  std::mt19937 gen(3);
+  IncrementalQR qr(n, 40);
+  std::vector<Eigen::VectorXd> cols;
+  const Eigen::VectorXd y = Eigen::VectorXd::Random(n);
+  for (int step = 0; step < 60; ++step) {
+    const Eigen::Index m = qr.cols();
+    if (m < 3 || (m < 40 && gen() % 3 != 0)) {
+      const Eigen::Index k = std::uniform_int_distribution<Eigen::Index>(0, m)(gen);
+      qr.insert_tracking(k, Eigen::VectorXd::Random(n), y);
+    } else {
+      qr.remove(std::uniform_int_distribution<Eigen::Index>(0, m - 1)(gen));
+    }
+    ASSERT_TRUE(qr.tracking());
+    const Eigen::VectorXd want = qr.q().transpose() * y;
+    EXPECT_LT((qr.tracked() - want).norm(), 1e-13 * y.norm()) << "step " << step;
+  }
+  qr.insert(0, Eigen::VectorXd::Random(n));
+  EXPECT_FALSE(qr.tracking());
+}
+
 TEST(IncrementalQR, SolvesLeastSquares) {
   const Eigen::Index n = 40, m = 7;
   IncrementalQR qr(n, m);

@@ -17,20 +17,27 @@ class IncrementalQR {
   IncrementalQR() = default;
   IncrementalQR(Eigen::Index rows, Eigen::Index capacity) { resize(rows, capacity); }
 
-  // Empties the factorisation and sets its shape; capacity = most columns it may hold.
+  // Empties the factorisation and sets its shape; capacity = most columns it may hold. Storage
+  // starts small and doubles when needed (short rows of Q keep the passes cache-friendly).
   void resize(Eigen::Index rows, Eigen::Index capacity);
-  void clear() { cols_ = 0; }
+  void clear() { cols_ = 0, tracking_ = false; }
 
   Eigen::Index rows() const { return q_.rows(); }
   Eigen::Index cols() const { return cols_; }
-  Eigen::Index capacity() const { return q_.cols(); }
+  Eigen::Index capacity() const { return capacity_; }
 
   // Inserts v as column k (0 ≤ k ≤ cols()). Needs cols() < min(rows(), capacity()).
   // If v lies (numerically) in the span of Q, the new R has a zero where the dependence shows
   // and Q is completed with any orthonormal direction: a filter then removes the column.
   void insert(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v);
+  // The same, and from the same pass over Q also z = Q_newᵀ y, which later insert_tracking()
+  // and remove() calls keep up to date (tracked()) — saves IQN one pass over Q per iteration.
+  void insert_tracking(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v, Eigen::Ref<const Eigen::VectorXd> y);
   // Removes column k (0 ≤ k < cols()).
   void remove(Eigen::Index k);
+  // Qᵀ y for the y of the last insert_tracking(), valid until a plain insert()/clear().
+  bool tracking() const { return tracking_; }
+  Eigen::VectorBlock<const Eigen::VectorXd> tracked() const { return z_.head(cols_); }
 
   // z = Qᵀ y (z has length cols()).
   void apply_qt(Eigen::Ref<const Eigen::VectorXd> y, Eigen::Ref<Eigen::VectorXd> z) const;
@@ -48,12 +55,17 @@ class IncrementalQR {
  private:
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   void rotate_q(Eigen::Index first, Eigen::Index last, bool descending, const double* new_col);
+  void insert_impl(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v,
+                   const Eigen::Ref<const Eigen::VectorXd>* y);
+  void grow();
 
   RowMajor q_;             // rows × capacity, first cols_ columns live
   Eigen::MatrixXd r_;      // capacity × capacity, leading cols_ × cols_ block live
-  Eigen::Index cols_ = 0;
-  // workspace (no allocation per update)
-  Eigen::VectorXd s_, s2_, u_, gc_, gs_;
+  Eigen::Index cols_ = 0, capacity_ = 0;
+  bool tracking_ = false;
+  // workspace (no allocation per update, except when the storage doubles)
+  Eigen::VectorXd s_, s2_, u_, gc_, gs_, z_;
+  Eigen::MatrixX2d sz_, vy_;
 };
 
 }  // namespace fsi::acceleration
