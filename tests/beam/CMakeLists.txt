@@ -2,3 +2,13 @@ fsi_add_gtest(test_beam SOURCES test_beam.cpp LIBS fsi::beam)
 fsi_add_gtest(test_beam_app SOURCES test_beam_app.cpp LIBS fsi::beam_app nlohmann_json::nlohmann_json LABELS integration)
 target_compile_definitions(test_beam_app PRIVATE FSI_BEAM_EXE="$<TARGET_FILE:fsi-beam>")
 add_dependencies(test_beam_app fsi-beam)
+
+# The Python participant over loopback tcp (real processes): against the C++ fluid dummy, against a
+# constant-force fluid stub, and the beam swapped in by the [structure] table only.
+if(TARGET fsi-coupler AND EXISTS ${CMAKE_SOURCE_DIR}/tests/dummies/CMakeLists.txt AND DEFINED FSI_PYTHON_SCHEMA_DIR)
+  add_test(NAME beam_python_participant
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_python_participant.py
+                   ${CMAKE_BINARY_DIR}/bin ${CMAKE_SOURCE_DIR})
+  set_tests_properties(beam_python_participant PROPERTIES LABELS integration TIMEOUT 300
+                       ENVIRONMENT "FSI_PYTHON_SCHEMA_DIR=${FSI_PYTHON_SCHEMA_DIR}")
+endif()
