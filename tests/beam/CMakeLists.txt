@@ -12,3 +12,10 @@ if(TARGET fsi-coupler AND EXISTS ${CMAKE_SOURCE_DIR}/tests/dummies/CMakeLists.tx
   set_tests_properties(beam_python_participant PROPERTIES LABELS integration TIMEOUT 300
                        ENVIRONMENT "FSI_PYTHON_SCHEMA_DIR=${FSI_PYTHON_SCHEMA_DIR}")
 endif()
+
+# The ≤ 80-line example of docs/writing-a-participant.md, built here and run against the dummies
+# by test_python_participant.py (Loopback.test_minimal_cpp_example).
+if(TARGET fsi::participant)
+  add_executable(example_minimal_participant ${CMAKE_SOURCE_DIR}/docs/examples/minimal_participant.cpp)
+  target_link_libraries(example_minimal_participant PRIVATE fsi::participant fsi::scene CLI11::CLI11)
+endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Integration tests of the Python participant over loopback tcp with real processes.
 
+0. The minimal C++ example of docs/writing-a-participant.md against the fluid dummy.
 1. Loopback: fsi-coupler + the C++ fluid dummy (fsi-dummy --role fluid) + plate_participant.py in
    its analytic-dummy mode: the same scene as the C++ dummies' test (tests/integration); both
    sides check what they receive against the analytic values to 1e-12.
@@ -102,6 +103,15 @@ class Loopback(unittest.TestCase):
 
     def test_explicit_parallel(self):
         self.check("explicit-parallel")
+
+    def test_minimal_cpp_example(self):
+        # the example of docs/writing-a-participant.md against the C++ fluid dummy
+        codes, s, logs = run_coupled(DUMMIES.format(scheme="explicit-serial"),
+                                     [os.path.join(BIN, "fsi-dummy"), "--role", "fluid"],
+                                     [os.path.join(BIN, "example_minimal_participant")])
+        self.assertEqual(codes, {"coupler": 0, "fluid": 0, "structure": 0}, logs)
+        self.assertLessEqual(s["fluid"]["headline"]["fluid_max_rel_error"], 1e-12)
+        self.assertAlmostEqual(s["structure"]["headline"]["example_time_s"], 12 * 3e-3 * 1e-2 / 2e-2, places=12)
 
 
 GEOMETRY = """
