@@ -55,6 +55,24 @@ void BM_PoissonSolve(benchmark::State& st) {
   per_cell(st, n);
 }
 
+// Doubly periodic box (Taylor–Green): R2HC in x and in y (strided columns), division by λ.
+void BM_PoissonSolvePeriodic(benchmark::State& st) {
+  const int n = int(st.range(0)), t = int(st.range(1));
+  omp_set_num_threads(t);
+  const Grid g(n, n, 1, 1);
+  using B = PoissonBc;
+  PoissonSolver P(g, {B::periodic, B::periodic, B::periodic, B::periodic}, st.range(2) != 0, t);
+  Field f(g), phi(g);
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> d(-1, 1);
+  for (auto& x : f.data) x = d(rng);
+  for (auto _ : st) {
+    P.solve(f, phi);
+    benchmark::DoNotOptimize(phi.data.data());
+  }
+  per_cell(st, n);
+}
+
 // The transforms solve() calls (forward + backward x transforms), alone, in the same run.
 void BM_PoissonBareTransforms(benchmark::State& st) {
   const int n = int(st.range(0)), t = int(st.range(1));
@@ -97,6 +115,12 @@ void sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_PoissonSolve)->Apply(sizes);
 BENCHMARK(BM_PoissonBareTransforms)->Apply(sizes);
+BENCHMARK(BM_PoissonSolvePeriodic)->Apply([](benchmark::internal::Benchmark* b) {
+  for (int n : {128, 512, 2048})
+    for (int t : {1, 2}) b->Args({n, t, 0});
+  b->Args({512, 1, 1});  // FFTW_MEASURE plans
+  b->ArgNames({"n", "threads", "measure"})->Unit(benchmark::kMillisecond)->MinTime(0.3)->UseRealTime();
+});
 BENCHMARK(BM_MomentumRhs)->Apply(sizes);
 BENCHMARK(BM_Rk3Step)->Apply(sizes);
 

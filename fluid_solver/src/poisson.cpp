@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -59,11 +60,14 @@ double ghost_sign(PoissonBc b) { return b == PoissonBc::dirichlet ? -1.0 : 1.0; 
 }  // namespace
 
 struct PoissonSolver::Plans {
-  std::vector<fftw_plan> x_fwd, x_bwd, y_fwd, y_bwd;
+  std::vector<fftw_plan> x_fwd, x_bwd, y_fwd, y_bwd;  // y_* stay empty: see xy_*
+  fftw_plan xy_fwd = nullptr, xy_bwd = nullptr;      // y periodic: one 2D r2r plan each way
   std::vector<std::pair<int, int>> rows, cols;  // per thread block
   ~Plans() {
     for (auto* v : {&x_fwd, &x_bwd, &y_fwd, &y_bwd})
       for (auto p : *v) fftw_destroy_plan(p);
+    if (xy_fwd) fftw_destroy_plan(xy_fwd);
+    if (xy_bwd) fftw_destroy_plan(xy_bwd);
   }
 };
 
@@ -88,7 +92,13 @@ PoissonSolver::PoissonSolver(const Grid& grid, PoissonBcs bcs, bool measure, int
   build_eigenvalues();
   if (!transform_y_) factorise_tridiagonal();
 
+  // FFTW_ESTIMATE picks a poor 2D r2r plan for periodic y (15.8 vs 4.6 ms at 512², bench_fluid
+  // BM_PoissonSolvePeriodic): measure that case by default up to 1024² cells (planning < seconds).
+  if (transform_y_ && long(g_.nx) * g_.ny <= (1L << 20)) measure = true;
   const unsigned flags = (measure ? FFTW_MEASURE : FFTW_ESTIMATE) | FFTW_DESTROY_INPUT;
+  // FFTW_MEASURE planning is slow; FSI_FFTW_WISDOM=FILE keeps its result between runs.
+  const char* wisdom = measure ? std::getenv("FSI_FFTW_WISDOM") : nullptr;
+  if (wisdom) fftw_import_wisdom_from_filename(wisdom);  // a missing file is fine
   plans_ = std::make_unique<Plans>();
   const PairKinds kx = kinds_for(bcs_.west, bcs_.east, g_.nx);
   const PairKinds ky = kinds_for(bcs_.south, bcs_.north, g_.ny);
@@ -101,16 +111,18 @@ PoissonSolver::PoissonSolver(const Grid& grid, PoissonBcs bcs, bool measure, int
     double* a = work_.data() + std::size_t(r0) * nx;
     plans_->x_fwd.push_back(fftw_plan_many_r2r(1, &nx, r1 - r0, a, nullptr, 1, nx, a, nullptr, 1, nx, &kx.forward, flags));
     plans_->x_bwd.push_back(fftw_plan_many_r2r(1, &nx, r1 - r0, a, nullptr, 1, nx, a, nullptr, 1, nx, &kx.backward, flags));
-    if (transform_y_) {
-      auto [c0, c1] = plans_->cols[t];
-      double* c = work_.data() + c0;
-      plans_->y_fwd.push_back(fftw_plan_many_r2r(1, &ny, c1 - c0, c, nullptr, nx, 1, c, nullptr, nx, 1, &ky.forward, flags));
-      plans_->y_bwd.push_back(fftw_plan_many_r2r(1, &ny, c1 - c0, c, nullptr, nx, 1, c, nullptr, nx, 1, &ky.backward, flags));
-    }
+  }
+  if (transform_y_) {
+    // Periodic y: FFTW's own 2D plan (it buffers the strided y transforms; batched strided 1D plans
+    // per thread block measured 6× slower here). Runs on one thread.
+    plans_->xy_fwd = fftw_plan_r2r_2d(ny, nx, work_.data(), work_.data(), ky.forward, kx.forward, flags);
+    plans_->xy_bwd = fftw_plan_r2r_2d(ny, nx, work_.data(), work_.data(), ky.backward, kx.backward, flags);
+    if (!plans_->xy_fwd || !plans_->xy_bwd) throw std::runtime_error("FFTW could not create a 2D plan for the Poisson solver");
   }
   for (auto* v : {&plans_->x_fwd, &plans_->x_bwd, &plans_->y_fwd, &plans_->y_bwd})
     for (auto p : *v)
       if (!p) throw std::runtime_error("FFTW could not create a plan for the Poisson solver");
+  if (wisdom) fftw_export_wisdom_to_filename(wisdom);
   std::fill(work_.begin(), work_.end(), 0.0);
 }
 
@@ -146,24 +158,16 @@ void PoissonSolver::factorise_tridiagonal() {
 
 void PoissonSolver::forward_transforms() {
   auto& P = *plans_;
+  if (transform_y_) return fftw_execute(P.xy_fwd);
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
-  {
-    const int t = omp_get_thread_num();
-    fftw_execute(P.x_fwd[t]);
-#pragma omp barrier
-    if (transform_y_) fftw_execute(P.y_fwd[t]);
-  }
+  fftw_execute(P.x_fwd[omp_get_thread_num()]);
 }
 
 void PoissonSolver::backward_transforms() {
   auto& P = *plans_;
+  if (transform_y_) return fftw_execute(P.xy_bwd);
 #pragma omp parallel num_threads(threads_) if (threads_ > 1)
-  {
-    const int t = omp_get_thread_num();
-    if (transform_y_) fftw_execute(P.y_bwd[t]);
-#pragma omp barrier
-    fftw_execute(P.x_bwd[t]);
-  }
+  fftw_execute(P.x_bwd[omp_get_thread_num()]);
 }
 
 void PoissonSolver::solve_modes() {

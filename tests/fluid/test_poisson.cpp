@@ -113,3 +113,17 @@ TEST(Poisson, TwoThreadBlocksGiveTheSameAnswer) {
 }
 
 }  // namespace
+
+namespace {
+TEST(Poisson, MeasuredPlansGiveTheSameAnswer) {
+  const Grid g(24, 20, 1.0, 0.8);
+  const PoissonBcs bc{B::periodic, B::periodic, B::neumann, B::dirichlet};
+  PoissonSolver est(g, bc, false, 1), meas(g, bc, true, 1);
+  std::mt19937 rng(5);
+  Field f(g), a(g), b(g);
+  randomise(g, f, rng);
+  est.solve(f, a);
+  meas.solve(f, b);
+  EXPECT_LT(max_abs_diff(g, a, b), 1e-13);
+}
+}  // namespace
