@@ -23,14 +23,14 @@ int main(int argc, char** argv) {
   try {
     const auto scene = fsi::scene::Scene::load(scene_path);
     const auto root = scene.root();
-    if (!endpoint.empty() || root.has("coupling"))
-      root.fail("coupling", "coupled fluid runs are not available in this build of fsi-fluid (standalone only); "
-                            "remove [coupling] to run the fluid alone");
     const auto fluid = root.sub("fluid");
     auto setup = fl::read_fluid_scene(fluid);
     run = std::make_unique<fl::FluidRun>(std::move(setup), name);
     run->set_forcing(fl::ibm::make_from_scene(fluid, run->solver().grid()));
-    if (check) return 0;
+    if (check) return 0;  // [fluid] is valid; [coupling] belongs to the coupler
+    if (!endpoint.empty() || root.has("coupling"))
+      root.fail("coupling", "coupled fluid runs are not available in this build of fsi-fluid (standalone only); "
+                            "remove [coupling] to run the fluid alone");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     if (!check) {

@@ -311,10 +311,10 @@ void FluidRun::write_frame() {
 }
 
 // Where the CFL number is largest (for the blow-up message).
-static std::string fastest_cell(const FlowSolver& S) {
+static std::string fastest_cell(const FlowSolver& S, int& bi, int& bj) {
   const Grid& g = S.grid();
   double best = -1;
-  int bi = 0, bj = 0;
+  bi = 0, bj = 0;
   for (int j = 0; j < g.ny; ++j)
     for (int i = 0; i < g.nx; ++i) {
       const double r = std::abs(S.u()(i, j)) / g.dx + std::abs(S.v()(i, j)) / g.dy;
@@ -334,13 +334,12 @@ void FluidRun::advance(double dt) {
   if (!setup_.time.force_dt) {
     const double lim = S.stable_dt();
     if (dt > 1.5 * lim) {
-      const Grid& g = S.grid();
       int i = 0, j = 0;
-      (void)g;
+      const std::string where = fastest_cell(S, i, j);
       throw NumericalFailure("CFL blow-up at step " + std::to_string(S.steps()) + ", t = " + fmt(S.time()) + ": dt = " +
                                  fmt(dt) + " is " + fmt(dt / lim) + " times the stability limit " + fmt(lim) +
-                                 "; fastest velocity at " + fastest_cell(S) + "; lower dt or use cfl",
-                             S.steps(), "u", i, j);
+                                 "; fastest velocity (field u, v) at " + where + "; lower dt or use cfl",
+                             S.steps(), "velocity", i, j);
     }
   }
   max_div_ = std::max(max_div_, S.max_divergence());

@@ -341,6 +341,22 @@ TEST(FluidRun, BlowUpStopsWithExitCode3AndAFailedSummary) {
   fs::remove_all(out);
 }
 
+TEST(FluidRun, CflBlowUpDuringARunIsStoppedNamingTheCell) {
+  auto s = parse(manufactured_box);
+  s.time.cfl = 0;
+  s.time.dt = 0.9 * FluidRun(parse(manufactured_box)).solver().stable_dt();
+  FluidRun run(s);
+  run.solver().u()(7, 9) = 50.0;  // a local spike the fixed Δt cannot carry
+  run.solver().initialize(false);
+  try {
+    run.advance(s.time.dt);
+    FAIL() << "expected NumericalFailure";
+  } catch (const NumericalFailure& e) {
+    EXPECT_NE(std::string(e.what()).find("CFL blow-up"), std::string::npos) << e.what();
+    EXPECT_EQ(e.step, 1);
+  }
+}
+
 TEST(FlowSolver, NonFiniteValueIsNamedByFieldAndCell) {
   auto s = parse(manufactured_box);
   FluidRun run(s);
