@@ -118,7 +118,8 @@ BENCHMARK(BM_PoissonBareTransforms)->Apply(sizes);
 BENCHMARK(BM_PoissonSolvePeriodic)->Apply([](benchmark::internal::Benchmark* b) {
   for (int n : {128, 512, 2048})
     for (int t : {1, 2}) b->Args({n, t, 0});
-  b->Args({512, 1, 1});  // FFTW_MEASURE plans
+  b->Args({512, 1, 1});  // measure:1 forces FFTW_MEASURE; measure:0 is the default policy (poisson.cpp:
+                         // measured anyway for periodic y up to 1024² cells, ESTIMATE above)
   b->ArgNames({"n", "threads", "measure"})->Unit(benchmark::kMillisecond)->MinTime(0.3)->UseRealTime();
 });
 BENCHMARK(BM_MomentumRhs)->Apply(sizes);
