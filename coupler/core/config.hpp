@@ -19,7 +19,7 @@ struct CouplerConfig {
   std::string mapping = "nearest-neighbour";
   double window_timeout_s = 120.0;              // application deadline per window (stuck solver)
   double handshake_timeout_s = 60.0;
-  double heartbeat_timeout_s = 1.0;             // dead/frozen peer detection (ZMQ heartbeats)
+  double heartbeat_timeout_s = 5.0;             // frozen peer detection (ZMQ heartbeats); a killed peer is seen at once
   double finalize_timeout_s = 5.0;
   double max_message_mb = 1024.0;
 };

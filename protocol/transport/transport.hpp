@@ -25,8 +25,8 @@ class TransportError : public std::runtime_error {
 };
 
 struct Options {
-  int heartbeat_interval_ms = 200;
-  int heartbeat_timeout_ms = 1000;  // a silent peer is dropped after this
+  int heartbeat_interval_ms = 500;
+  int heartbeat_timeout_ms = 5000;  // a silent peer is dropped after this (a frame in flight does not count as traffic: keep it above the longest transfer)
   int linger_ms = 2000;              // bounded: pending messages get this long at close
   int send_timeout_ms = 30000;       // a blocked send (full pipe) fails after this
   int high_water_mark = 64;          // messages, each way

@@ -1,0 +1,196 @@
+// Round trip per coupling window through the coupler (fluid -> coupler -> structure -> coupler
+// -> fluid) for 10^2..10^6 interface points over tcp loopback and ipc, beside a raw ZeroMQ relay
+// moving the same bytes over the same four hops (the floor). Bytes per window: the fluid's
+// forces (16 n) twice, the structure's displacements + velocities (32 n) twice = 96 n.
+//   build/bin/bench_transport            (docs/bench-transport.md has the table)
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <thread>
+
+#include "core/coupler.hpp"
+#include "participant/participant.hpp"
+
+using namespace fsi;
+
+namespace {
+
+constexpr int kWarmup = 5;
+
+std::string endpoint_for(int transport_kind, const char* tag) {
+  static std::atomic<int> counter{0};
+  if (transport_kind == 0) return "tcp://127.0.0.1:*";
+  return "ipc:///tmp/fsi-bench-" + std::to_string(::getpid()) + "-" + tag + std::to_string(counter++);
+}
+
+std::int64_t iterations_for(std::int64_t n) { return n <= 100 ? 2000 : n <= 1000 ? 1000 : n <= 10000 ? 300 : n <= 100000 ? 50 : 12; }
+
+void mesh(std::size_t n, std::vector<Vec2>& pts, std::vector<double>& vol, double scale) {
+  pts.resize(n);
+  vol.assign(n, 1e-9);
+  for (std::size_t i = 0; i < n; ++i) pts[i] = {double(i) * 1e-6 / scale, 0.0};
+}
+
+void BM_CouplerWindow(benchmark::State& state) {
+  const std::size_t n = std::size_t(state.range(0));
+  const int kind = int(state.range(1));
+  const double L0 = 1e-2, U0 = 2e-2, dt_f = 3e-3, window_s = dt_f * L0 / U0;
+  coupler::CouplerConfig cfg;
+  cfg.endpoint = endpoint_for(kind, "c");
+  cfg.windows = unsigned(state.max_iterations + kWarmup);
+  cfg.max_message_mb = 512;
+  cfg.heartbeat_timeout_s = 10;  // 32 MB frames on a loaded 2-core machine
+  coupler::Coupler c(cfg);
+  const std::string ep = c.endpoint();
+  std::thread coupler_thread([&] {
+    try {
+      c.run();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "coupler: %s\n", e.what());
+    }
+  });
+  std::thread structure_thread([&] {
+    try {
+      ParticipantOptions po;
+      po.transport.heartbeat_timeout_ms = 10000;
+      Participant s("structure", ep, po);
+      std::vector<Vec2> pts, u(n), v(n);
+      std::vector<double> vol;
+      mesh(n, pts, vol, 1.0);
+      s.set_role(Role::Structure);
+      s.set_units(UnitSystem::si());
+      s.set_time_step(window_s);
+      s.set_mesh(pts, vol);
+      s.initialize();
+      while (s.coupling_ongoing()) {
+        auto b = s.read(fields::body_force_density);
+        u[0].x = b[0].x;  // touch the input
+        s.write(fields::displacements, u);
+        s.write(fields::velocities, v);
+        s.advance(s.max_time_step());
+      }
+      s.finalize();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "structure: %s\n", e.what());
+    }
+  });
+  {
+    ParticipantOptions po;
+    po.transport.heartbeat_timeout_ms = 10000;
+    Participant f("fluid", ep, po);
+    std::vector<Vec2> pts, forces(n, {1.0, -1.0});
+    std::vector<double> vol;
+    mesh(n, pts, vol, L0);
+    f.set_role(Role::Fluid);
+    f.set_units(UnitSystem::nondimensional(L0, U0, 1000));
+    f.set_time_step(dt_f);
+    f.set_mesh(pts, vol);
+    f.initialize();
+    for (int w = 0; w < kWarmup; ++w) {
+      f.write(fields::marker_forces, f.read(fields::displacements).empty() ? forces : forces);
+      f.advance(dt_f);
+    }
+    for (auto _ : state) {
+      auto d = f.read(fields::displacements);
+      benchmark::DoNotOptimize(d.data());
+      f.write(fields::marker_forces, forces);
+      f.advance(dt_f);  // sends, waits for the next window's displacements
+    }
+    f.finalize();
+  }
+  structure_thread.join();
+  coupler_thread.join();
+  state.counters["points"] = double(n);
+  state.counters["GB/s"] = benchmark::Counter(96.0 * double(n) / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(kind == 0 ? "coupler tcp" : "coupler ipc");
+}
+
+// The floor: a ROUTER relaying the same bytes between two DEALERs, zero-copy (frames moved).
+void BM_RawRelay(benchmark::State& state) {
+  const std::size_t n = std::size_t(state.range(0));
+  const int kind = int(state.range(1));
+  zmq::context_t ctx(1);
+  zmq::socket_t relay(ctx, zmq::socket_type::router);
+  relay.set(zmq::sockopt::linger, 5000);
+  relay.bind(endpoint_for(kind, "r"));
+  const std::string ep = relay.get(zmq::sockopt::last_endpoint);
+  const std::int64_t total = state.max_iterations + kWarmup;
+  std::atomic<bool> ok{true};
+  std::thread relay_thread([&] {
+    for (int h = 0; h < 2; ++h) {  // both peers connected and known before any data moves
+      zmq::message_t id, body;
+      (void)relay.recv(id);
+      (void)relay.recv(body);
+    }
+    relay.send(zmq::buffer(std::string("A")), zmq::send_flags::sndmore);
+    relay.send(zmq::buffer(std::string("go")), zmq::send_flags::none);
+    for (std::int64_t k = 0; k < 2 * total; ++k) {  // A->B then B->A per window
+      zmq::message_t id, body;
+      (void)relay.recv(id);
+      (void)relay.recv(body);
+      const std::string to = id.to_string() == "A" ? "B" : "A";
+      relay.send(zmq::buffer(to), zmq::send_flags::sndmore);
+      relay.send(body, zmq::send_flags::none);
+    }
+  });
+  std::thread b_thread([&] {
+    zmq::socket_t b(ctx, zmq::socket_type::dealer);
+    b.set(zmq::sockopt::routing_id, "B");
+    b.set(zmq::sockopt::linger, 5000);
+    b.connect(ep);
+    b.send(zmq::buffer(std::string("hello")), zmq::send_flags::none);
+    std::vector<Vec2> reply(2 * n);
+    for (std::int64_t k = 0; k < total; ++k) {
+      zmq::message_t m;
+      (void)b.recv(m);
+      auto* buf = new std::vector<Vec2>(reply);
+      b.send(zmq::message_t(buf->data(), buf->size() * sizeof(Vec2), [](void*, void* h) { delete static_cast<std::vector<Vec2>*>(h); }, buf),
+             zmq::send_flags::none);
+    }
+  });
+  zmq::socket_t a(ctx, zmq::socket_type::dealer);
+  a.set(zmq::sockopt::routing_id, "A");
+  a.set(zmq::sockopt::linger, 5000);
+  a.connect(ep);
+  a.send(zmq::buffer(std::string("hello")), zmq::send_flags::none);
+  {
+    zmq::message_t go;
+    (void)a.recv(go);
+  }
+  std::vector<Vec2> forces(n, {1.0, -1.0});
+  auto one = [&] {
+    auto* buf = new std::vector<Vec2>(forces);
+    a.send(zmq::message_t(buf->data(), buf->size() * sizeof(Vec2), [](void*, void* h) { delete static_cast<std::vector<Vec2>*>(h); }, buf),
+           zmq::send_flags::none);
+    zmq::message_t back;
+    (void)a.recv(back);
+    benchmark::DoNotOptimize(back.data());
+  };
+  for (int w = 0; w < kWarmup; ++w) one();
+  for (auto _ : state) one();
+  relay_thread.join();
+  b_thread.join();
+  (void)ok;
+  state.counters["points"] = double(n);
+  state.counters["GB/s"] = benchmark::Counter(96.0 * double(n) / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(kind == 0 ? "raw relay tcp" : "raw relay ipc");
+}
+
+}  // namespace
+
+// Each size gets its own fixed iteration count (one coupled run per measurement), the raw relay
+// and the coupler side by side.
+int main(int argc, char** argv) {
+  for (int kind : {0, 1})
+    for (std::int64_t n : {100, 1000, 10000, 100000, 1000000}) {
+      const std::string t = kind == 0 ? "tcp" : "ipc";
+      benchmark::RegisterBenchmark(("raw_relay/" + t).c_str(), BM_RawRelay)
+          ->Args({n, kind})->Iterations(iterations_for(n))->Unit(benchmark::kMicrosecond)->UseRealTime();
+      benchmark::RegisterBenchmark(("coupler/" + t).c_str(), BM_CouplerWindow)
+          ->Args({n, kind})->Iterations(iterations_for(n))->Unit(benchmark::kMicrosecond)->UseRealTime();
+    }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+}
