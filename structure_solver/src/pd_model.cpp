@@ -142,10 +142,26 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   lambda_ = 0.5 * max_row_stiffness_;
 }
 
+// The discrete family's Cauchy ratio r = C12/C11 = Σ β|ξ| n_x² n_y² / Σ β|ξ| n_x⁴ (1/3 for the
+// continuum horizon; 0.317 on the m = 3 lattice with β).
+double PdModel::lattice_cauchy_ratio() const {
+  double s4 = 0, s22 = 0;
+  for (const auto& o : off_) {
+    const double nx = o.xi_x / o.length, ny = o.xi_y / o.length;
+    s4 += o.beta * o.length * (std::pow(nx, 4) + std::pow(ny, 4));  // ±ξ and the rotated copy
+    s22 += 2 * o.beta * o.length * nx * nx * ny * ny;
+  }
+  return s4 > 0 ? s22 / s4 : 0.0;
+}
+
+// The model's Poisson ratio: nominally 1/3 (plane stress) and 1/4 (plane strain); with the
+// surface correction on, the one the discrete family actually has (r, or r/(1+r) in plane strain).
 double PdModel::poisson_ratio() const {
+  const bool discrete = cfg_.surface_correction;
+  const double r = lattice_cauchy_ratio();
   switch (cfg_.dimension) {
-    case Dimension::plane_stress: return 1.0 / 3.0;
-    case Dimension::plane_strain: return 0.25;
+    case Dimension::plane_stress: return discrete ? r : 1.0 / 3.0;
+    case Dimension::plane_strain: return discrete ? r / (1 + r) : 0.25;
     default: return 0.0;
   }
 }
@@ -417,7 +433,14 @@ void PdModel::build_surface_correction() {
       if (intact_[k][g]) { wx[g] += ex; wx[g + o.shift] += ex; wy[g] += ey; wy[g + o.shift] += ey; }
   }
   const double t = cfg_.thickness_m, A = cfg_.area_m2;
-  const double w_inf = one_d ? 0.25 * c_ * A * delta_ * delta_ : c_ * t * std::numbers::pi * std::pow(delta_, 3) / 16.0;
+  double w_inf = one_d ? 0.25 * c_ * A * delta_ * delta_ : c_ * t * std::numbers::pi * std::pow(delta_, 3) / 16.0;
+  // In 2D the lattice's Cauchy ratio r differs from the continuum's 1/3, so matching C11 alone
+  // would leave the in-plane Young's modulus C11 (1 − r²) off by (1 − r²)/(8/9). Calibrate the
+  // target so that this modulus is exactly the scene's (plane stress E, plane strain E/(1−ν²)).
+  if (!one_d) {
+    const double r = lattice_cauchy_ratio();
+    w_inf *= (8.0 / 9.0) / (1.0 - r * r);
+  }
   corr_.assign(off_.size(), std::vector<float>(ns_, 0.0f));
   for (std::size_t k = 0; k < off_.size(); ++k) {
     const auto& o = off_[k];

@@ -271,7 +271,7 @@ TEST(Cantilever, StaticTipDeflectionMatchesTimoshenko) {
   const double clo[2] = {-1, -1}, chi[2] = {0, 1}, llo[2] = {L - dx, -1}, lhi[2] = {1, 1};
   m.clamp(m.nodes_in_box(clo, chi));
   const auto tip = m.nodes_in_box(llo, lhi);
-  const double P = -1.0;  // N
+  const double P = -0.1;  // N (tip deflection 0.4 mm: linear range)
   m.add_body_force(tip, 0, P / (tip.size() * m.node_volume_m3(0)));
   double res = 1;
   for (int it = 0; it < 200000 && !(it > 10 && res < 1e-8); ++it) res = m.relax_step();

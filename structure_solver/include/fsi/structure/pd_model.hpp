@@ -92,7 +92,10 @@ class PdModel {
   double node_volume_m3(int node) const { return dV_; }    // Δx² t (2D) or A Δx (1D)
   double ref_x(int node) const { return x0_[site_of_[node]]; }
   double ref_y(int node) const { return y0_[site_of_[node]]; }
-  double poisson_ratio() const;                             // 1/3 plane stress, 1/4 plane strain, 0 in 1D
+  // The model's Poisson ratio: 1/3 plane stress, 1/4 plane strain (0 in 1D); with the surface
+  // correction, the discrete family's own (0.317 plane stress at m = 3).
+  double poisson_ratio() const;
+  double lattice_cauchy_ratio() const;                      // C12/C11 of the discrete family
   const PdConfig& config() const { return cfg_; }
   // Nodes whose reference position lies in the box [lo, hi] (inclusive), or in a disk.
   std::vector<int> nodes_in_box(const double lo[2], const double hi[2]) const;
