@@ -3,7 +3,9 @@
 // bond held by the model (all its arrays divided by the bonds).
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
+#include <ctime>
 
 #include "fsi/structure/pd_model.hpp"
 
@@ -27,9 +29,20 @@ PdModel make(long nodes, int threads) {
   return m;
 }
 
-void report(benchmark::State& st, const PdModel& m) {
-  st.counters["ns_per_bond_step"] = benchmark::Counter(double(m.num_bonds()) * 1e-9,
-                                                       benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+// Seconds of this process's CPU time (all threads) and of wall time.
+double cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+double wall_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+// ns per bond per step from wall time and from CPU time (all threads): on the shared 2-core
+// machine the wall figure includes time the process waited for a core.
+void report(benchmark::State& st, const PdModel& m, double wall, double cpu) {
+  const double per = 1e9 / (double(st.iterations()) * double(m.num_bonds()));
+  st.counters["ns_per_bond_step"] = wall * per;
+  st.counters["cpu_ns_per_bond_step"] = cpu * per;
   st.counters["bytes_per_bond"] = double(m.bytes_held()) / double(m.num_bonds());
   st.counters["bonds"] = double(m.num_bonds());
 }
@@ -37,25 +50,23 @@ void report(benchmark::State& st, const PdModel& m) {
 void BM_ForceEvaluation(benchmark::State& st) {
   PdModel m = make(st.range(0), int(st.range(1)));
   std::vector<double> fx, fy;
+  const double w0 = wall_s(), c0 = cpu_s();
   for (auto _ : st) {
     m.internal_force(fx, fy);
     benchmark::DoNotOptimize(fx.data());
   }
-  report(st, m);
+  report(st, m, wall_s() - w0, cpu_s() - c0);
 }
 
 void BM_VerletStep(benchmark::State& st) {
   PdModel m = make(st.range(0), int(st.range(1)));
   const double dt = 0.5 * m.stable_dt();
+  const double w0 = wall_s(), c0 = cpu_s();
   for (auto _ : st) m.step(dt);
-  report(st, m);
+  report(st, m, wall_s() - w0, cpu_s() - c0);
 }
 }  // namespace
 
-// One thread: rates from this thread's CPU time (the shared machine's wall clock is noisy);
-// two threads: from wall time (OpenMP worker time is not in the main thread's CPU time).
-BENCHMARK(BM_ForceEvaluation)->ArgsProduct({{10000, 100000, 1000000}, {1}})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_ForceEvaluation)->ArgsProduct({{10000, 100000, 1000000}, {2}})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_VerletStep)->ArgsProduct({{10000, 100000, 1000000}, {1}})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_VerletStep)->ArgsProduct({{10000, 100000, 1000000}, {2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ForceEvaluation)->ArgsProduct({{10000, 100000, 1000000}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VerletStep)->ArgsProduct({{10000, 100000, 1000000}, {1, 2}})->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_MAIN();
