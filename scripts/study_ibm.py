@@ -69,15 +69,30 @@ def study_2d1(args):
             text = set_key(text, "fluid.output", "interval", 0.0)
             text = set_key(text, "[fluid.body]", "retraction", rd)
             s = run_scene(f"2d1_dh{dh}_rd{rd}", text)
-            h = s["headline"]
+            # Steady values: time-weighted means over the last 10% of the run from the CSV (as the
+            # summary does; independent of the summary's steadiness flag).
+            tail = {k: tail_mean(s["_out"], col) for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp"))}
             row = {"dh": dh, "retraction": rd, "cells": s["cells"], "steps": s["steps"], "wall_s": s["wall_time_s"],
-                   "cd": h["cd"], "cl": h["cl"], "dp": h["dp"], "steady": s["ibm"]["bodies"]["cylinder"]["steady"],
+                   "cd": tail["cd"], "cl": tail["cl"], "dp": tail["dp"], "steady": s["ibm"]["bodies"]["cylinder"]["steady"],
                    "slip": s["ibm"]["slip_error_last"], "end_time": args.end_time}
             for k in ("cd", "cl", "dp"):
                 row[k + "_err_pct"] = 100 * (row[k] / ST_REF[k] - 1)
             rows[f"{dh}_{rd}"] = row
             print(json.dumps(row))
             save_db(db)
+    report(db)
+
+
+def recompute(args):
+    """Refresh the 2D-1 rows' Cd, Cl, Δp from the runs' CSV files (tail means)."""
+    db = load_db()
+    for key, row in db.get("2d1", {}).items():
+        out = WORK / f"2d1_dh{row['dh']}_rd{row['retraction']}" / "out"
+        if (out / "fluid_bodies.csv").exists():
+            for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp")):
+                row[k] = tail_mean(out, col)
+                row[k + "_err_pct"] = 100 * (row[k] / ST_REF[k] - 1)
+    save_db(db)
     report(db)
 
 
@@ -112,6 +127,21 @@ def read_series(out, col):
             t.append(float(row["t"]))
             y.append(float(row[col]))
     return t, y
+
+
+def tail_mean(out, col, frac=0.1):
+    t, y = read_series(out, col)
+    # Drop a final step shortened to land on end_time (its force is biased, see docs/ibm.md).
+    if len(t) >= 3 and t[-1] - t[-2] < 0.9 * (t[-2] - t[-3]):
+        t, y = t[:-1], y[:-1]
+    t0 = t[-1] - frac * (t[-1] - t[0])
+    w = m = 0.0
+    for k in range(1, len(t)):
+        if t[k - 1] >= t0:
+            dt = t[k] - t[k - 1]
+            w += dt
+            m += 0.5 * dt * (y[k] + y[k - 1])
+    return m / w
 
 
 def study_towed(args):
@@ -239,6 +269,7 @@ def main():
     sub.add_parser("towed").set_defaults(fn=study_towed)
     sub.add_parser("settling").set_defaults(fn=study_settling)
     sub.add_parser("report").set_defaults(fn=lambda a: report())
+    sub.add_parser("recompute").set_defaults(fn=recompute)
     args = ap.parse_args()
     if not BIN.exists():
         raise SystemExit(f"{BIN} not found: build first (cmake --build build --target fsi-fluid)")

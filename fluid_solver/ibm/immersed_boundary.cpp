@@ -323,23 +323,35 @@ void ImmersedBoundary::add_summary(nlohmann::json& summary) const {
   const double t_end = t_series_.empty() ? 0.0 : t_series_.back();
   const double t_from = t_end * (1.0 - opt_.stats_window);
   nlohmann::json& headline = summary["headline"];
+  // A final step shortened to land on end_time carries a biased force: with a different dt_k the
+  // residual slip left by the last projection enters as (U_p − u*)/dt_k. Leave it out of the
+  // statistics.
+  std::size_t n_use = t_series_.size();
+  if (n_use >= 3 && (t_series_[n_use - 1] - t_series_[n_use - 2]) < 0.9 * (t_series_[n_use - 2] - t_series_[n_use - 3])) --n_use;
+  const std::vector<double> t_used(t_series_.begin(), t_series_.begin() + long(n_use));
+  auto used = [&](const std::vector<double>& y) { return std::vector<double>(y.begin(), y.begin() + long(std::min(n_use, y.size()))); };
   for (std::size_t i = 0; i < bodies_.size(); ++i) {
     const RigidBody& b = *bodies_[i];
-    const SeriesStats cd = series_stats(t_series_, cd_series_[i], t_from);
-    const SeriesStats cl = series_stats(t_series_, cl_series_[i], t_from);
-    // Steady when both coefficients vary by less than 0.1% of Cd over the last quarter of the run.
-    const double t_tail = t_end - 0.25 * (t_end - (t_series_.empty() ? 0.0 : t_series_.front()));
-    const SeriesStats cd_tail = series_stats(t_series_, cd_series_[i], t_tail);
-    const SeriesStats cl_tail = series_stats(t_series_, cl_series_[i], t_tail);
-    const double tol = 1e-3 * std::max(std::fabs(cd_tail.mean), 1e-12);
-    const bool steady = cd_tail.amplitude <= tol && cl_tail.amplitude <= tol;
+    const SeriesStats cd = series_stats(t_used, used(cd_series_[i]), t_from);
+    const SeriesStats cl = series_stats(t_used, used(cl_series_[i]), t_from);
+    // Steady when the time-weighted std of both coefficients over the last quarter of the run is
+    // below 0.1% of Cd. Steady values are time-weighted means over the last 10% of the run: a
+    // shortened final step (to land on end_time) carries a biased force, (U_p − u*)/dt_k amplifies
+    // the residual slip, and gets its small weight dt_k there.
+    const double t0 = t_series_.empty() ? 0.0 : t_series_.front();
+    const SeriesStats cd_q = series_stats(t_used, used(cd_series_[i]), t_end - 0.25 * (t_end - t0));
+    const SeriesStats cl_q = series_stats(t_used, used(cl_series_[i]), t_end - 0.25 * (t_end - t0));
+    const SeriesStats cd_tail = series_stats(t_used, used(cd_series_[i]), t_end - 0.1 * (t_end - t0));
+    const SeriesStats cl_tail = series_stats(t_used, used(cl_series_[i]), t_end - 0.1 * (t_end - t0));
+    const double tol = 1e-3 * std::max(std::fabs(cd_q.mean), 1e-12);
+    const bool steady = cd_q.std <= tol && cl_q.std <= tol;
     nlohmann::json j;
     j["markers"] = b.group.m.size();
     j["forcing_iterations"] = b.group.iterations;
     j["motion"] = b.motion == MotionKind::fixed ? "fixed" : b.motion == MotionKind::prescribed ? "prescribed" : "free";
     j["steady"] = steady;
-    j["cd"] = steady ? cd.last : cd.mean;
-    j["cl"] = steady ? cl.last : cl.mean;
+    j["cd"] = steady ? cd_tail.mean : cd.mean;
+    j["cl"] = steady ? cl_tail.mean : cl.mean;
     j["cd_final"] = cd.last;
     j["cl_final"] = cl.last;
     j["cd_mean"] = cd.mean;
@@ -371,10 +383,14 @@ void ImmersedBoundary::add_summary(nlohmann::json& summary) const {
   ibm["slip_error_max"] = slip_max_run_;
   ibm["surfaces"] = surfaces_.size();
   if (opt_.dp_probes.size() == 4) {
-    const SeriesStats dp = series_stats(t_series_, dp_series_, t_from);
-    ibm["dp"] = dp_last_;
+    const double t0 = t_series_.empty() ? 0.0 : t_series_.front();
+    const SeriesStats dp = series_stats(t_used, used(dp_series_), t_from);
+    const SeriesStats dp_tail = series_stats(t_used, used(dp_series_), t_end - 0.1 * (t_end - t0));
+    const bool steady = !bodies_.empty() && bodies.begin()->at("steady").get<bool>();
+    ibm["dp_final"] = dp_last_;
     ibm["dp_mean"] = dp.mean;
-    headline["dp"] = bodies_.empty() ? dp_last_ : (bodies.begin()->at("steady").get<bool>() ? dp_last_ : dp.mean);
+    ibm["dp"] = steady ? dp_tail.mean : dp.mean;
+    headline["dp"] = ibm["dp"];
   }
   summary["ibm"] = ibm;
 }
