@@ -103,6 +103,8 @@ def study_cylinder(args):
         base = (CONFIGS / cfg).read_text()
         for rd in (0.0, 0.3):
             for scale in args.scale:
+                if f"{re_d}_{rd}_{scale}" in rows and not args.force:
+                    continue  # already measured (use --force to rerun)
                 text = set_key(base, "[fluid.body]", "retraction", rd)
                 nx = int(re.search(r"nx = (\d+)", base).group(1)) * scale
                 ny = int(re.search(r"ny = (\d+)", base).group(1)) * scale
@@ -156,13 +158,18 @@ def study_towed(args):
     grid = np.linspace(t0, t_end, 2000)
     a = np.interp(grid, tf, cf)
     b = np.interp(grid, tt, ct)
-    # Drag of the towed body is opposite to its motion (-x): compare magnitudes.
-    b = -b
+    # Both drags point along +x (the towed body moves towards -x, the fixed one sits in a +x stream).
     diff = b - a
+    # Cell-crossing oscillation alone: towed Cd minus its running mean over one time unit (10 cells).
+    k = max(1, int(len(grid) / (t_end - t0)))
+    smooth = np.convolve(b, np.ones(k) / k, mode="same")
+    inner = slice(k, len(grid) - k)
+    hp = (b - smooth)[inner]
     row = {"cd_fixed_mean": float(a.mean()), "cd_towed_mean": float(b.mean()),
            "rel_diff_pct": float(100 * (b.mean() / a.mean() - 1)),
            "cd_fixed_final": float(a[-1]), "cd_towed_final": float(b[-1]),
            "towed_std_over_mean_pct": float(100 * diff.std() / a.mean()),
+           "towed_highpass_std_over_mean_pct": float(100 * hp.std() / b.mean()),
            "window": [t0, t_end], "wall_fixed_s": fixed["wall_time_s"], "wall_towed_s": towed["wall_time_s"]}
     db["towed"] = row
     print(json.dumps(row))
@@ -208,7 +215,18 @@ def report(db=None, _args=None):
                 orders.append(f"D/h {a['dh']}→{b['dh']}: {math.log(ea / eb) / math.log(b['dh'] / a['dh']):.2f}")
         if orders:
             L += ["", "Observed order of the Cd error (r_d = 0.3): " + "; ".join(orders) + "."]
-        L += ["", "![wall time vs Cd error](ibm-study.png)", ""]
+        L += ["", "![wall time vs Cd error](ibm-study.png)", "",
+              "**Against the body-fitted OpenFOAM figures in issue 5** (simpleFoam v1912: 1.4k cells −0.21 % in",
+              "0.3–0.8 s; 20k cells −0.019 % in 9–20 s; 77k cells −0.0006 % in 156–288 s): for this steady, fixed-body",
+              "benchmark the IBM is far behind — it needs D/h = 20 (36k cells) for a Cd error of about +0.3 %, and",
+              "minutes of wall time. The reasons are structural: a uniform Cartesian grid spends its cells far from",
+              "the body (no local refinement); the steady state is reached by explicit time marching whose Δt is",
+              "bounded by the viscous limit ∝ h² (the adaptive Δt is viscous-limited from D/h = 40 on); and the",
+              "regularised interface is about one cell thick, which limits the order near the body (retraction removes",
+              "most of the thickening bias, not the smoothing). Where the IBM wins is everything that moves: the towed",
+              "cylinder, the settling disk and the coupled flap run on the same fixed grid with no remeshing, mesh",
+              "motion or interpolation between meshes, at the same cost per step, and the forcing itself costs well",
+              "under 1 % of a time step (bench_ibm).", ""]
         plot(rows)
     if "cylinder" in db:
         L += ["## Cylinder in a channel (the document's case, seed §3)", "",
@@ -222,7 +240,8 @@ def report(db=None, _args=None):
         L += ["## Towed cylinder vs fixed cylinder in a uniform stream (Re = 20, D/h = 10)", "",
               f"Window t ∈ [{r['window'][0]:.1f}, {r['window'][1]:.1f}] (same time after the impulsive start):",
               f"mean Cd fixed {r['cd_fixed_mean']:.4f}, towed {r['cd_towed_mean']:.4f} → difference {r['rel_diff_pct']:+.2f}%;",
-              f"force oscillation of the towed body (std of Cd_towed − Cd_fixed over mean Cd): {r['towed_std_over_mean_pct']:.2f}%.", ""]
+              f"force oscillation of the towed body: std(Cd_towed − Cd_fixed)/mean = {r['towed_std_over_mean_pct']:.2f}%, "
+              f"std of Cd_towed about its 1-time-unit running mean / mean = {r.get('towed_highpass_std_over_mean_pct', float('nan')):.2f}%.", ""]
     if "settling" in db:
         r = db["settling"]
         L += ["## Settling disk (Glowinski et al. 2001 set-up, ρ_p/ρ_f = 1.25, ν = 0.1 cm²/s, D/h = 16)", "", "Published maximum Re about 17 (Glowinski et al. 2001; Wang et al. 2008), not checked against the papers here.", "",
@@ -265,6 +284,7 @@ def main():
     a.set_defaults(fn=study_2d1)
     c = sub.add_parser("cylinder")
     c.add_argument("--scale", type=int, nargs="+", default=[1])
+    c.add_argument("--force", action="store_true")
     c.set_defaults(fn=study_cylinder)
     sub.add_parser("towed").set_defaults(fn=study_towed)
     sub.add_parser("settling").set_defaults(fn=study_settling)
