@@ -31,6 +31,17 @@ def save_db(db):
     DB.write_text(json.dumps(db, indent=1, sort_keys=True) + "\n")
 
 
+def update_db(section, key, row):
+    """Read-modify-write of one entry, so that studies running side by side do not drop rows."""
+    db = load_db()
+    if key is None:
+        db[section] = row
+    else:
+        db.setdefault(section, {})[key] = row
+    save_db(db)
+    return db
+
+
 def set_key(text, table, key, value):
     """Replace `key = ...` inside [table] (first occurrence after the header)."""
     start = text.index(f"[{table}]")
@@ -73,25 +84,34 @@ def study_2d1(args):
             # summary does; independent of the summary's steadiness flag).
             tail = {k: tail_mean(s["_out"], col) for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp"))}
             row = {"dh": dh, "retraction": rd, "cells": s["cells"], "steps": s["steps"], "wall_s": s["wall_time_s"],
-                   "cd": tail["cd"], "cl": tail["cl"], "dp": tail["dp"], "steady": s["ibm"]["bodies"]["cylinder"]["steady"],
+                   "cpu_s": s.get("cpu_time_s", float("nan")), "cd": tail["cd"], "cl": tail["cl"], "dp": tail["dp"], "steady": s["ibm"]["bodies"]["cylinder"]["steady"],
                    "slip": s["ibm"]["slip_error_last"], "end_time": args.end_time}
             for k in ("cd", "cl", "dp"):
                 row[k + "_err_pct"] = 100 * (row[k] / ST_REF[k] - 1)
-            rows[f"{dh}_{rd}"] = row
             print(json.dumps(row))
-            save_db(db)
+            db = update_db("2d1", f"{dh}_{rd}", row)
     report(db)
 
 
 def recompute(args):
-    """Refresh the 2D-1 rows' Cd, Cl, Δp from the runs' CSV files (tail means)."""
+    """Rebuild the 2D-1 rows from the finished runs in build/study_ibm (CSV tail means)."""
     db = load_db()
-    for key, row in db.get("2d1", {}).items():
-        out = WORK / f"2d1_dh{row['dh']}_rd{row['retraction']}" / "out"
-        if (out / "fluid_bodies.csv").exists():
-            for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp")):
-                row[k] = tail_mean(out, col)
-                row[k + "_err_pct"] = 100 * (row[k] / ST_REF[k] - 1)
+    for d in sorted(WORK.glob("2d1_dh*_rd*")):
+        m = re.match(r"2d1_dh(\d+)_rd([0-9.]+)", d.name)
+        summ_path = d / "out" / "fluid.summary.json"
+        if not m or not summ_path.exists():
+            continue
+        s = json.loads(summ_path.read_text())
+        if s.get("status") != "ok":
+            continue
+        dh, rd = int(m.group(1)), float(m.group(2))
+        end_time = float(re.search(r"end_time = ([0-9.]+)", (d / "scene.toml").read_text()).group(1))
+        row = {"dh": dh, "retraction": rd, "cells": s["cells"], "steps": s["steps"], "wall_s": s["wall_time_s"],
+               "cpu_s": s.get("cpu_time_s", float("nan")), "steady": s["ibm"]["bodies"]["cylinder"]["steady"], "slip": s["ibm"]["slip_error_last"], "end_time": end_time}
+        for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp")):
+            row[k] = tail_mean(d / "out", col)
+            row[k + "_err_pct"] = 100 * (row[k] / ST_REF[k] - 1)
+        db.setdefault("2d1", {})[f"{dh}_{rd}"] = row
     save_db(db)
     report(db)
 
@@ -112,11 +132,12 @@ def study_cylinder(args):
                 text = set_key(text, "fluid.domain", "ny", ny)
                 s = run_scene(f"cyl_re{re_d}_rd{rd}_x{scale}", text)
                 b = s["ibm"]["bodies"]["cylinder"]
-                rows[f"{re_d}_{rd}_{scale}"] = {"re": re_d, "retraction": rd, "nx": nx, "ny": ny, "cd": b["cd"],
+                row = {"re": re_d, "retraction": rd, "nx": nx, "ny": ny, "cd": b["cd"],
                                                 "steady": b["steady"], "cd_amplitude": b["cd_amplitude"],
                                                 "wall_s": s["wall_time_s"], "steps": s["steps"]}
-                print(json.dumps(rows[f"{re_d}_{rd}_{scale}"]))
-                save_db(db)
+                print(json.dumps(row))
+                db = update_db("cylinder", f"{re_d}_{rd}_{scale}", row)
+                rows = db["cylinder"]
     report(db)
 
 
@@ -171,10 +192,8 @@ def study_towed(args):
            "towed_std_over_mean_pct": float(100 * diff.std() / a.mean()),
            "towed_highpass_std_over_mean_pct": float(100 * hp.std() / b.mean()),
            "window": [t0, t_end], "wall_fixed_s": fixed["wall_time_s"], "wall_towed_s": towed["wall_time_s"]}
-    db["towed"] = row
     print(json.dumps(row))
-    save_db(db)
-    report(db)
+    report(update_db("towed", None, row))
 
 
 def study_settling(args):
@@ -185,27 +204,28 @@ def study_settling(args):
     d, nu = 0.25, 0.1  # configs/settling_disk.toml: cm, cm²/s
     row = {"terminal_velocity": -vmin, "re_terminal": -vmin * d / nu, "final_velocity": -v[-1],
            "re_final": -v[-1] * d / nu, "t_end": t[-1], "wall_s": s["wall_time_s"], "steps": s["steps"]}
-    db["settling"] = row
     print(json.dumps(row))
-    save_db(db)
-    report(db)
+    report(update_db("settling", None, row))
 
 
 def report(db=None, _args=None):
     db = db or load_db()
     L = ["# IBM validation study (generated by scripts/study_ibm.py)", "",
          "All figures below come from runs of `build/bin/fsi-fluid` made by this script on the 2-core, shared",
-         "development machine (other jobs running: wall times are upper bounds).", ""]
+         "development machine while ~20 other jobs ran (load average 11–21): wall times are inflated many times;",
+         "the CPU time of the run is given beside it.", ""]
     if "2d1" in db:
         L += ["## Schäfer & Turek 2D-1 (Re = 20), steady state by time marching (adaptive Δt, CFL 0.8)", "",
               f"References: Cd = {ST_REF['cd']}, Cl = {ST_REF['cl']}, Δp = {ST_REF['dp']}.", "",
-              "| D/h | r_d | cells | steps | t_end | wall [s] | Cd | err Cd | Cl | err Cl | Δp | err Δp | steady | slip |",
+              "Cd, Cl, Δp: time-weighted means over the last 10 % of the run (the final, shortened step left out).",
+              "slip: max |U_p − I u**| at the markers after the last forcing iteration (N_s = 2), in units of U0 = 1 m/s.", "",
+              "| D/h | r_d | cells | steps | t_end | wall [s] | CPU [s] | Cd | err Cd | Cl | err Cl | Δp | err Δp | slip |",
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
         rows = sorted(db["2d1"].values(), key=lambda r: (r["retraction"], r["dh"]))
         for r in rows:
-            L.append(f"| {r['dh']} | {r['retraction']} | {r['cells']} | {r['steps']} | {r['end_time']} | {r['wall_s']:.1f} | "
+            L.append(f"| {r['dh']} | {r['retraction']} | {r['cells']} | {r['steps']} | {r['end_time']} | {r['wall_s']:.1f} | {r.get('cpu_s', float('nan')):.1f} | "
                      f"{r['cd']:.5f} | {r['cd_err_pct']:+.3f}% | {r['cl']:.5f} | {r['cl_err_pct']:+.1f}% | {r['dp']:.5f} | "
-                     f"{r['dp_err_pct']:+.2f}% | {r['steady']} | {r['slip']:.2g} |")
+                     f"{r['dp_err_pct']:+.2f}% | {r['slip']:.2g} |")
         # Observed order from consecutive resolutions (retraction 0.3).
         r3 = [r for r in rows if r["retraction"] == 0.3]
         orders = []
@@ -258,14 +278,16 @@ def plot(rows):
     for rd, mk in ((0.3, "o-"), (0.0, "s--")):
         rr = [r for r in rows if r["retraction"] == rd]
         if rr:
-            ax.loglog([r["wall_s"] for r in rr], [abs(r["cd_err_pct"]) for r in rr], mk, label=f"IBM, r_d = {rd}")
+            ax.loglog([r["wall_s"] for r in rr], [abs(r["cd_err_pct"]) for r in rr], mk, label=f"IBM wall time, r_d = {rd}")
+            ax.loglog([r.get("cpu_s", float("nan")) for r in rr], [abs(r["cd_err_pct"]) for r in rr], mk[0] + ":",
+                      mfc="none", label=f"IBM CPU time, r_d = {rd}")
             for r in rr:
                 ax.annotate(f"D/h={r['dh']}", (r["wall_s"], abs(r["cd_err_pct"])), fontsize=8)
     of = [(0.3, 0.8, 0.21, "1.4k"), (9, 20, 0.019, "20k"), (156, 288, 0.0006, "77k")]
     for lo, hi, e, n in of:
         ax.plot([lo, hi], [e, e], "k-", lw=3)
         ax.annotate(f"OpenFOAM simpleFoam {n} cells", (hi, e), fontsize=7)
-    ax.set_xlabel("wall time [s] (2 shared cores)")
+    ax.set_xlabel("time [s] (IBM: 2 cores shared with ~20 other jobs; OpenFOAM: issue 5, wall)")
     ax.set_ylabel("|Cd error| [%]")
     ax.set_title("Schäfer–Turek 2D-1: cost against drag error")
     ax.grid(True, which="both", alpha=0.3)
