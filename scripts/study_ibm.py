@@ -248,6 +248,14 @@ def report(db=None, _args=None):
               "motion or interpolation between meshes, at the same cost per step, and the forcing itself costs well",
               "under 1 % of a time step (bench_ibm).", ""]
         plot(rows)
+    if "bench" in db:
+        b = db["bench"]
+        L += ["## IBM share of a time step (bench_ibm)", "", f"`{b['command']}` ({b['note']}):", "",
+              "| D/h | cells | markers | step with IBM, CPU [ms] | IBM forcing (3 substeps, N_s = 2), CPU [µs] | share |",
+              "|---|---|---|---|---|---|"]
+        for r in b["rows"]:
+            L.append(f"| {r['dh']} | {r['cells']} | {r['markers']} | {r['step_ms']} | {r['ibm_us']} | {100 * r['ibm_us'] / (1000 * r['step_ms']):.2f}% |")
+        L.append("")
     if "cylinder" in db:
         L += ["## Cylinder in a channel (the document's case, seed §3)", "",
               "| Re | r_d | grid | Cd | steady | wall [s] | document |", "|---|---|---|---|---|---|---|"]
