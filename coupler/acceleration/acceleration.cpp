@@ -44,6 +44,7 @@ void Acceleration::initialize(Eigen::Index n) {
                                 std::to_string(n) + "); the interface vector needs at least one unknown");
   n_ = n;
   iteration_ = 0;
+  weights_.resize(0);
   do_initialize();
 }
 
@@ -73,6 +74,21 @@ Eigen::VectorXd Acceleration::iterate(ConstVectorRef x_in, ConstVectorRef x_tild
   Eigen::VectorXd x_next(n_);
   iterate(x_in, x_tilde, x_next);
   return x_next;
+}
+
+void Acceleration::set_weights(ConstVectorRef d) {
+  if (d.size() == 0) {
+    weights_.resize(0);
+    return;
+  }
+  if (d.size() != n_)
+    throw std::invalid_argument("acceleration '" + std::string(name()) + "': set_weights got " +
+                                std::to_string(d.size()) + " weights for " + std::to_string(n_) + " unknowns");
+  for (Eigen::Index i = 0; i < d.size(); ++i)
+    if (!(d(i) > 0) || !std::isfinite(d(i)))
+      throw std::invalid_argument("acceleration '" + std::string(name()) + "': weight[" + std::to_string(i) +
+                                  "] = " + std::to_string(d(i)) + "; weights must be positive and finite");
+  weights_ = d;
 }
 
 void Acceleration::end_window() {
@@ -122,8 +138,11 @@ class Aitken final : public Acceleration {
       omega_ = std::copysign(std::min(options_.relaxation, std::abs(omega_)), omega_);
     } else {
       dr_ = x_next - r_prev_;
-      const double dr2 = dr_.squaredNorm();
-      if (dr2 > 0) omega_ = -omega_ * r_prev_.dot(dr_) / dr2;  // eq. (44)
+      // eq. (44), in the weighted inner product <a, b> = aᵀ D² b when weights are set
+      const double dr2 = weights_.size() ? (weights_.array() * dr_.array()).matrix().squaredNorm() : dr_.squaredNorm();
+      const double num = weights_.size() ? (weights_.array().square() * r_prev_.array() * dr_.array()).sum()
+                                         : r_prev_.dot(dr_);
+      if (dr2 > 0) omega_ = -omega_ * num / dr2;
     }
     r_prev_ = x_next;
     x_next = x + omega_ * r_prev_;

@@ -6,6 +6,7 @@
 // enter the difference matrices V, W as their first (newest) column; columns of the last
 // `reused_windows` windows stay. With V = Q R (updated, never recomputed):
 //   α = argmin ‖V α + r_k‖ = −R⁻¹ Qᵀ r_k                       (Degroote 2009, eq. 14–16)
+// (with weights D: argmin ‖D (V α + r_k)‖, i.e. D V = Q R and α = −R⁻¹ Qᵀ D r_k)
 //   x_{k+1} = x̃_k + W α                                        (eq. 17, x_k + r_k = x̃_k)
 // Before any column exists (first iteration of the first window, or reused_windows = 0):
 // x_{k+1} = x_k + ω r_k. Columns are dropped by the QR filter, beyond max_columns (oldest
@@ -30,7 +31,7 @@ class IqnIls final : public Acceleration {
     capacity_ = std::min<Eigen::Index>(options_.max_columns, n_);
     qr_.resize(n_, capacity_);
     w_store_.setZero(n_, capacity_);
-    r_.setZero(n_), r_prev_.setZero(n_), x_tilde_prev_.setZero(n_), v_.setZero(n_);
+    r_.setZero(n_), r_prev_.setZero(n_), x_tilde_prev_.setZero(n_), v_.setZero(n_), dr_.setZero(n_);
     z_.setZero(capacity_);
     do_reset();
   }
@@ -46,12 +47,15 @@ class IqnIls final : public Acceleration {
 
   void do_iterate(ConstVectorRef x, ConstVectorRef x_tilde, VectorRef x_next) override {
     r_ = x_tilde - x;
-    bool projected = false;  // z = Qᵀ r_k known from the insertion
+    const bool weighted = weights_.size() > 0;
+    if (weighted) dr_ = weights_.cwiseProduct(r_);  // D r_k
+    bool projected = false;  // z = Qᵀ D r_k known from the insertion
     if (have_previous_) {
       // New newest column: v = r_k − r_{k−1} into V (QR), w = x̃_k − x̃_{k−1} into W.
       while (qr_.cols() >= capacity_) remove_column(qr_.cols() - 1);  // oldest
       v_ = r_ - r_prev_;
-      qr_.insert_tracking(0, v_, r_);  // also Qᵀ r_k, from the same pass over Q
+      if (weighted) v_.array() *= weights_.array();  // D v: least squares in ‖D ·‖
+      qr_.insert_tracking(0, v_, weighted ? dr_ : r_);  // also Qᵀ (D r_k), from the same pass over Q
       const int slot = free_slots_.back();
       free_slots_.pop_back();
       w_store_.col(slot) = x_tilde - x_tilde_prev_;
@@ -73,7 +77,7 @@ class IqnIls final : public Acceleration {
     if (projected)
       alpha = qr_.tracked();   // Qᵀ r_k, kept through insert and filter
     else
-      qr_.apply_qt(r_, alpha);
+      qr_.apply_qt(weighted ? dr_ : r_, alpha);
     qr_.solve_r(alpha);        // R⁻¹ Qᵀ r_k
     x_next = x_tilde;
     for (Eigen::Index j = 0; j < m; ++j)  // x̃_k + W α, α = −R⁻¹ Qᵀ r_k
@@ -136,7 +140,7 @@ class IqnIls final : public Acceleration {
   std::vector<int> w_slot_;           // slot of W's column j (newest first)
   std::vector<int> free_slots_;
   std::deque<int> window_columns_;    // columns per window, current window first
-  Eigen::VectorXd r_, r_prev_, x_tilde_prev_, v_, z_;
+  Eigen::VectorXd r_, r_prev_, x_tilde_prev_, v_, dr_, z_;  // dr_: D r_k
   bool have_previous_ = false;
 };
 

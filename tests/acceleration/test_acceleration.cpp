@@ -264,3 +264,28 @@ TEST(Acceleration, WindowBookkeeping) {
   fresh->end_window();
   EXPECT_EQ(fresh->columns(), 0);
 }
+
+// Weighted IQN-ILS / Aitken on H equal the unweighted methods on the rescaled map
+// H̃(y) = D H(D⁻¹ y) (the weights act like a change of units of each unknown).
+TEST(Acceleration, WeightsActLikeAChangeOfUnits) {
+  const Eigen::Index n = 16;
+  const MatrixXd a = general_with_spectrum(n, -2.0, 0.7, 31);
+  const VectorXd b = random_vector(n, 32);
+  VectorXd d(n);
+  for (Eigen::Index i = 0; i < n; ++i) d(i) = i < n / 2 ? 1e-3 : 50.0;  // two "fields" of very different size
+  const Map h = [&](const VectorXd& x) { VectorXd y = a * x + b; return y; };
+  const Map h_scaled = [&](const VectorXd& y) { VectorXd x = y.cwiseQuotient(d); VectorXd z = d.cwiseProduct(h(x)); return z; };
+  for (const std::string name : {"iqn-ils", "aitken"}) {
+    auto weighted = make(name, {}, n), plain = make(name, {}, n);
+    weighted->set_weights(d);
+    VectorXd x = random_vector(n, 33), y = d.cwiseProduct(x);
+    for (int k = 0; k < 8; ++k) {
+      x = weighted->iterate(x, h(x));
+      y = plain->iterate(y, h_scaled(y));
+      EXPECT_LT((d.cwiseProduct(x) - y).norm(), 1e-9 * y.norm()) << name << ", iteration " << k;
+    }
+  }
+  auto acc = make("iqn-ils", {}, n);
+  EXPECT_THROW(acc->set_weights(VectorXd::Zero(n)), std::invalid_argument);
+  EXPECT_THROW(acc->set_weights(VectorXd::Ones(n + 1)), std::invalid_argument);
+}

@@ -70,6 +70,15 @@ class Acceleration {
   void iterate(ConstVectorRef x_in, ConstVectorRef x_tilde, VectorRef x_next);
   Eigen::VectorXd iterate(ConstVectorRef x_in, ConstVectorRef x_tilde);
 
+  // Optional per-unknown weights d (d_i > 0, finite): the methods then measure residuals in
+  // the norm ‖D r‖, D = diag(d) — needed when x stacks fields of different units or sizes
+  // (e.g. displacements and forces in parallel implicit coupling; preCICE's preconditioners).
+  // "constant" ignores them. An empty vector removes them. Takes effect from the next iterate();
+  // IQN's existing columns keep the weights they were made with, so call reset() too if the
+  // weights change much.
+  void set_weights(ConstVectorRef d);
+  const Eigen::VectorXd& weights() const { return weights_; }
+
   void end_window();  // the window converged; the next iterate() starts a new one
   void reset();       // forget every window
 
@@ -86,6 +95,7 @@ class Acceleration {
   Options options_;
   Eigen::Index n_ = 0;
   int iteration_ = 0;  // iterations done in this window before the current call
+  Eigen::VectorXd weights_;  // empty: unweighted
 
  private:
   void check(ConstVectorRef v, const char* what) const;
