@@ -70,6 +70,31 @@ void IncrementalQR::rotate_q(Eigen::Index first, Eigen::Index last, bool descend
   }
 }
 
+// The fused pass of insert(): per row p, q_p = (v_p − Q_p · s) / ρ appended as column m, then
+// the rotations for i = m..first+1. Returns qᵀ y when y is given.
+double IncrementalQR::rotate_q_gram_schmidt(Eigen::Index first, Eigen::Index m, const double* v,
+                                             double inv_rho, const double* y) {
+  const Eigen::Index n = q_.rows();
+  const double* c = gc_.data();
+  const double* sn = gs_.data();
+  const double* s = s_.data();
+  double qty = 0.0;
+  for (Eigen::Index p = 0; p < n; ++p) {
+    double* row = q_.row(p).data();
+    double dot = 0.0;
+    for (Eigen::Index j = 0; j < m; ++j) dot += row[j] * s[j];
+    const double q = (v[p] - dot) * inv_rho;
+    if (y) qty += q * y[p];
+    row[m] = q;
+    for (Eigen::Index i = m; i > first; --i) {
+      const double a = row[i - 1], b = row[i];
+      row[i - 1] = c[i] * a + sn[i] * b;
+      row[i] = -sn[i] * a + c[i] * b;
+    }
+  }
+  return qty;
+}
+
 void IncrementalQR::insert(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v) {
   insert_impl(k, v, nullptr);
   tracking_ = false;
@@ -97,10 +122,11 @@ void IncrementalQR::insert_impl(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd
   auto Q = q_.leftCols(m);
   auto s = s_.head(m);
 
-  // Gram–Schmidt: v = Q s + ρ q, re-orthogonalised once if cancellation lost digits (DGKS, 1/√2).
-  // With tracking, the same pass over Q gives z = Qᵀ y: [s z] = Qᵀ [v y].
-  const double v_norm = v.norm();
-  u_ = v;
+  // Gram–Schmidt: v = Q s + ρ q. With tracking, the same pass over Q gives z = Qᵀ y:
+  // [s z] = Qᵀ [v y].
+  const double v_norm2 = v.squaredNorm(), v_norm = std::sqrt(v_norm2);
+  bool fused = false;  // q formed inside the rotation pass (one pass over Q less)
+  double rho = 0.0;
   if (m > 0) {
     if (y) {
       vy_.col(0) = v, vy_.col(1) = *y;
@@ -110,36 +136,43 @@ void IncrementalQR::insert_impl(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd
     } else {
       s.noalias() = Q.transpose() * v;
     }
-    u_.noalias() -= Q * s;
+    // ρ² = ‖v‖² − ‖s‖² is accurate while ρ ≥ ‖v‖/√2, which is also when one Gram–Schmidt pass
+    // is enough (DGKS): then u = v − Q s is formed row by row inside the rotation pass.
+    const double rho2 = v_norm2 - s.squaredNorm();
+    if (rho2 > 0 && rho2 >= 0.5 * v_norm2) fused = true, rho = std::sqrt(rho2);
   }
-  double rho = u_.norm();
-  if (m > 0 && rho < M_SQRT1_2 * v_norm) {
-    auto s2 = s2_.head(m);
-    s2.noalias() = Q.transpose() * u_;
-    u_.noalias() -= Q * s2;
-    s += s2;
+  if (!fused) {
+    u_ = v;
+    if (m > 0) u_.noalias() -= Q * s;
     rho = u_.norm();
-  }
-  double q_scale;  // q = u_ · q_scale
-  if (!(rho > 1e-14 * v_norm)) {
-    // v is in span(Q) to round-off: R gets ρ = 0, and Q is completed with the unit vector
-    // closest to orthogonal to span(Q) (the coordinate direction with the smallest row of Q).
-    Eigen::Index p = 0;
-    Q.rowwise().squaredNorm().minCoeff(&p);
-    u_.setZero();
-    u_(p) = 1.0;
-    for (int pass = 0; pass < 2 && m > 0; ++pass) {
+    if (m > 0 && rho < M_SQRT1_2 * v_norm) {  // cancellation: orthogonalise once more (DGKS)
       auto s2 = s2_.head(m);
       s2.noalias() = Q.transpose() * u_;
       u_.noalias() -= Q * s2;
+      s += s2;
+      rho = u_.norm();
     }
-    rho = 0.0;
-    q_scale = 1.0 / u_.norm();
-  } else {
-    q_scale = 1.0 / rho;
+    double q_scale;  // q = u_ · q_scale
+    if (!(rho > 1e-14 * v_norm)) {
+      // v is in span(Q) to round-off: R gets ρ = 0, and Q is completed with the unit vector
+      // closest to orthogonal to span(Q) (the coordinate direction with the smallest row of Q).
+      Eigen::Index p = 0;
+      Q.rowwise().squaredNorm().minCoeff(&p);
+      u_.setZero();
+      u_(p) = 1.0;
+      for (int pass = 0; pass < 2 && m > 0; ++pass) {
+        auto s2 = s2_.head(m);
+        s2.noalias() = Q.transpose() * u_;
+        u_.noalias() -= Q * s2;
+      }
+      rho = 0.0;
+      q_scale = 1.0 / u_.norm();
+    } else {
+      q_scale = 1.0 / rho;
+    }
+    u_ *= q_scale;
+    if (y) z_(m) = u_.dot(*y);  // qᵀ y, directly (no cancellation)
   }
-  u_ *= q_scale;
-  if (y) z_(m) = u_.dot(*y);  // qᵀ y, directly (no cancellation)
 
   // R̂ = [R s; 0 ρ] with the new column moved to position k: columns k..m−1 shift right.
   for (Eigen::Index j = m - 1; j >= k; --j) {
@@ -160,14 +193,20 @@ void IncrementalQR::insert_impl(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd
       r_(i - 1, j) = c * a + sn * b;
       r_(i, j) = -sn * a + c * b;
     }
-    if (y) {  // Q_newᵀ y = G Q̂ᵀ y
-      const double a = z_(i - 1), b = z_(i);
-      z_(i - 1) = c * a + sn * b;
-      z_(i) = -sn * a + c * b;
-    }
   }
   // Q̂ = [Q q] Gᵀ, in one pass over the rows.
-  rotate_q(k, m, true, u_.data());
+  if (fused) {
+    const double qty = rotate_q_gram_schmidt(k, m, v.data(), 1.0 / rho, y ? y->data() : nullptr);
+    if (y) z_(m) = qty;
+  } else {
+    rotate_q(k, m, true, u_.data());
+  }
+  if (y)  // Q_newᵀ y = G Q̂ᵀ y
+    for (Eigen::Index i = m; i > k; --i) {
+      const double a = z_(i - 1), b = z_(i);
+      z_(i - 1) = gc_(i) * a + gs_(i) * b;
+      z_(i) = -gs_(i) * a + gc_(i) * b;
+    }
   cols_ = m + 1;
 }
 

@@ -2,7 +2,9 @@
 // triangular) kept up to date when a column is inserted or removed, instead of a fresh QR:
 //   insert(k, v)  Gram–Schmidt of v against Q (re-orthogonalised once when needed: Daniel, Gragg,
 //                 Kaufman & Stewart 1976), then m − k Givens rotations move the new column from
-//                 the end to position k (Golub & Van Loan, 4th ed., §6.5.2). O(n m).
+//                 the end to position k (Golub & Van Loan, 4th ed., §6.5.2). O(n m): one pass
+//                 reads Q (s = Qᵀ v), one pass forms q row by row and rotates (when no second
+//                 Gram–Schmidt pass is needed).
 //   remove(k)     m − 1 − k Givens rotations restore the triangle (GvL §6.5.2). Removing the
 //                 last column is free. O(n (m − k)).
 // Q is stored row-major (n × capacity) so that every update is one streaming pass over its
@@ -55,6 +57,8 @@ class IncrementalQR {
  private:
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   void rotate_q(Eigen::Index first, Eigen::Index last, bool descending, const double* new_col);
+  double rotate_q_gram_schmidt(Eigen::Index first, Eigen::Index m, const double* v, double inv_rho,
+                               const double* y);
   void insert_impl(Eigen::Index k, Eigen::Ref<const Eigen::VectorXd> v,
                    const Eigen::Ref<const Eigen::VectorXd>* y);
   void grow();
