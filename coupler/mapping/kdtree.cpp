@@ -20,23 +20,21 @@ KdTree::KdTree(ConstVec2Ref points) : points_(points) {
 // Splits [lo, hi) at the median of the wider bounding-box axis.
 int KdTree::build(int lo, int hi) {
   const int id = static_cast<int>(nodes_.size());
-  nodes_.push_back({lo, hi, -1, -1, 0, 0.0});
-  if (hi - lo <= leaf_size) return id;
   double xmin = points_(order_[lo], 0), xmax = xmin, ymin = points_(order_[lo], 1), ymax = ymin;
   for (int i = lo + 1; i < hi; ++i) {
     const double x = points_(order_[i], 0), y = points_(order_[i], 1);
     xmin = std::min(xmin, x), xmax = std::max(xmax, x);
     ymin = std::min(ymin, y), ymax = std::max(ymax, y);
   }
+  nodes_.push_back({lo, hi, -1, -1, xmin, xmax, ymin, ymax});
+  if (hi - lo <= leaf_size) return id;
   const int axis = (xmax - xmin >= ymax - ymin) ? 0 : 1;
   const int mid = lo + (hi - lo) / 2;
   std::nth_element(order_.begin() + lo, order_.begin() + mid, order_.begin() + hi,
                    [&](int a, int b) { return points_(a, axis) < points_(b, axis); });
-  const double split = points_(order_[mid], axis);
   const int left = build(lo, mid);
   const int right = build(mid, hi);
   nodes_[id].left = left, nodes_[id].right = right;
-  nodes_[id].axis = axis, nodes_[id].split = split;
   return id;
 }
 
@@ -60,10 +58,13 @@ void KdTree::nearest_in(int id, double x, double y, Eigen::Index exclude, Eigen:
     }
     return;
   }
-  const double d = (n.axis == 0 ? x : y) - n.split;
-  const int first = d < 0 ? n.left : n.right, second = d < 0 ? n.right : n.left;
-  nearest_in(first, x, y, exclude, best, best_d2);
-  if (d * d <= best_d2) nearest_in(second, x, y, exclude, best, best_d2);
+  const double dl = nodes_[static_cast<std::size_t>(n.left)].box_distance2(x, y);
+  const double dr = nodes_[static_cast<std::size_t>(n.right)].box_distance2(x, y);
+  const bool left_first = dl <= dr;
+  const int first = left_first ? n.left : n.right, second = left_first ? n.right : n.left;
+  const double d_second = left_first ? dr : dl;
+  if ((left_first ? dl : dr) <= best_d2) nearest_in(first, x, y, exclude, best, best_d2);
+  if (d_second <= best_d2) nearest_in(second, x, y, exclude, best, best_d2);
 }
 
 void KdTree::within(double x, double y, double radius,
@@ -82,9 +83,8 @@ void KdTree::within_in(int id, double x, double y, double r2,
     }
     return;
   }
-  const double d = (n.axis == 0 ? x : y) - n.split;
-  if (d < 0 || d * d < r2) within_in(n.left, x, y, r2, out);
-  if (d >= 0 || d * d <= r2) within_in(n.right, x, y, r2, out);
+  if (nodes_[static_cast<std::size_t>(n.left)].box_distance2(x, y) < r2) within_in(n.left, x, y, r2, out);
+  if (nodes_[static_cast<std::size_t>(n.right)].box_distance2(x, y) < r2) within_in(n.right, x, y, r2, out);
 }
 
 }  // namespace fsi::mapping

@@ -29,8 +29,14 @@ class KdTree {
   struct Node {
     int lo, hi;          // range in order_
     int left, right;     // children, -1 for a leaf
-    int axis;            // 0: x, 1: y
-    double split;
+    double xmin, xmax, ymin, ymax;  // bounding box of the node's points
+    // squared distance from (x, y) to the box (0 inside). Pruning on boxes rather than on the
+    // split plane keeps queries O(log N) when many points share a coordinate (straight edges).
+    double box_distance2(double x, double y) const {
+      const double dx = x < xmin ? xmin - x : (x > xmax ? x - xmax : 0.0);
+      const double dy = y < ymin ? ymin - y : (y > ymax ? y - ymax : 0.0);
+      return dx * dx + dy * dy;
+    }
   };
   int build(int lo, int hi);
   void nearest_in(int node, double x, double y, Eigen::Index exclude, Eigen::Index& best,
