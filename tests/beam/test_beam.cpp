@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "fsi/beam/beam.hpp"
@@ -40,6 +41,8 @@ TEST(BeamStatic, SmallDeflectionTipLoadMatchesPL3over3EI) {
   BeamSolver s(model);
   s.solve_static(1);
   const double exact = -P * std::pow(c.g.length_m, 3) / (3.0 * c.EI());
+  std::printf("[ beam     ] tip load, 20 elements: tip %.10g m vs PL^3/(3EI) = %.10g m (rel. error %.2e)\n",
+              s.tip_displacement().y(), exact, rel(s.tip_displacement().y(), exact));
   EXPECT_LT(rel(s.tip_displacement().y(), exact), 5e-3);
   EXPECT_LT(rel(s.tip_rotation(), -P * c.g.length_m * c.g.length_m / (2.0 * c.EI())), 5e-3);
 }
@@ -51,7 +54,10 @@ TEST(BeamStatic, SmallDeflectionUniformLoadMatchesQL4over8EI) {
   model.set_uniform_load({0.0, q});
   BeamSolver s(model);
   s.solve_static(1);
-  EXPECT_LT(rel(s.tip_displacement().y(), q * std::pow(c.g.length_m, 4) / (8.0 * c.EI())), 5e-3);
+  const double exact = q * std::pow(c.g.length_m, 4) / (8.0 * c.EI());
+  std::printf("[ beam     ] uniform load, 20 elements: tip %.10g m vs qL^4/(8EI) = %.10g m (rel. error %.2e)\n",
+              s.tip_displacement().y(), exact, rel(s.tip_displacement().y(), exact));
+  EXPECT_LT(rel(s.tip_displacement().y(), exact), 5e-3);
 }
 
 TEST(BeamStatic, PlaneStrainStiffensByOneMinusNuSquared) {
@@ -83,6 +89,8 @@ TEST_P(BeamElastica, TipMatchesMattiasson) {
   s.solve_static(10);
   const Vec2 tip = s.tip_displacement();
   const double L = c.g.length_m;
+  std::printf("[ beam     ] elastica PL^2/EI = %g, 40 elements: u/L %.5f (ref %.5f), w/L %.5f (ref %.5f), theta %.5f (ref %.5f)\n",
+              ref.k, -tip.x() / L, ref.u_over_L, tip.y() / L, ref.w_over_L, s.tip_rotation(), ref.theta);
   EXPECT_NEAR(-tip.x() / L, ref.u_over_L, 2e-3 * std::max(ref.u_over_L, 0.1));
   EXPECT_NEAR(tip.y() / L, ref.w_over_L, 2e-3 * ref.w_over_L);
   EXPECT_NEAR(s.tip_rotation(), ref.theta, 2e-3 * ref.theta);
@@ -159,6 +167,7 @@ TEST(BeamModal, FirstFrequencyMatchesEulerBernoulli) {
   const double f1 = 1.8751040687 * 1.8751040687 * std::sqrt(c.EI() / (rhoA * std::pow(c.g.length_m, 4))) /
                     (2.0 * std::numbers::pi);
   const auto f = model.natural_frequencies_hz(2);
+  std::printf("[ beam     ] modal, 40 elements: f1 %.6g Hz vs %.6g Hz (rel. error %.2e)\n", f[0], f1, rel(f[0], f1));
   EXPECT_LT(rel(f[0], f1), 1e-2);
   const double f2 = 4.6940911330 * 4.6940911330 / (1.8751040687 * 1.8751040687) * f1;
   EXPECT_LT(rel(f[1], f2), 2e-2);
@@ -200,6 +209,8 @@ TEST(BeamDynamic, FreeVibrationPeriodMatchesFirstMode) {
   // Release from a small static tip deflection (mostly mode 1; higher modes add little at the tip).
   const auto fv = release_from_tip_load(model, Integrator::newmark_average_acceleration(), 1e-4 * c.EI(), T1 / 200,
                                         200 * 5);
+  std::printf("[ beam     ] free vibration, 20 elements, dt = T1/200: period %.6g s vs %.6g s (rel. error %.2e)\n",
+              fv.period_s, T1, rel(fv.period_s, T1));
   EXPECT_LT(rel(fv.period_s, T1), 1e-2);
 }
 
@@ -209,6 +220,7 @@ TEST(BeamDynamic, UndampedNewmarkConservesEnergyAtLargeAmplitude) {
   const double T1 = 1.0 / model.natural_frequencies_hz(1)[0];
   // PL²/EI = 1: tip deflection 0.3 L, a geometrically nonlinear oscillation.
   const auto fv = release_from_tip_load(model, Integrator::newmark_average_acceleration(), c.EI(), T1 / 100, 300);
+  std::printf("[ beam     ] undamped Newmark, PL^2/EI = 1 release, 3 periods: max |E - E0|/E0 = %.2e\n", fv.energy_drift);
   EXPECT_LT(fv.energy_drift, 5e-3);
 }
 

@@ -168,7 +168,8 @@ void BeamModel::internal_force(const Vec& d, Vec& f) const {
 
 void BeamModel::damping_force(const Vec& d, const Vec& v, Vec& f) const {
   // Mass-proportional part: (c_d/ρ + α_R) M v; stiffness part β_R Bᵀ K_l B v (local rates only).
-  f = mass_coef_damping() * (mass_ * v);
+  f.noalias() = mass_ * v;
+  f *= mass_coef_damping();
   if (damp_.rayleigh_beta_s > 0) {
     const Eigen::Matrix3d Kl = local_stiffness(L0_);
     for (int e = 0; e < n_el_; ++e) {
@@ -296,10 +297,15 @@ void BeamModel::tangent(const Vec& d, const Coefficients& c, Eigen::SparseMatrix
   }
 }
 
-Vec BeamModel::free_part(const Vec& full) const {
-  Vec out(n_free_);
+void BeamModel::free_part(const Vec& full, Vec& out) const {
+  out.resize(n_free_);
   for (int k = 0; k < dofs(); ++k)
     if (free_index_[k] >= 0) out[free_index_[k]] = full[k];
+}
+
+Vec BeamModel::free_part(const Vec& full) const {
+  Vec out;
+  free_part(full, out);
   return out;
 }
 
@@ -369,7 +375,7 @@ BeamSolver::BeamSolver(BeamModel& model, Integrator integ, NewtonOptions newton)
   state_.v = Vec::Zero(n);
   state_.a = Vec::Zero(n);
   state_.f_ext = Vec::Zero(n);
-  r_ = f_int_ = f_ext_ = f_damp_ = Vec::Zero(n);
+  r_ = f_int_ = f_ext_ = f_damp_ = a1_ = v1_ = d1_ = rhs0_ = Vec::Zero(n);
   K_ = model_.make_free_pattern();
 }
 
@@ -409,7 +415,7 @@ bool BeamSolver::newton(Vec& d, const std::function<void(const Vec&, Vec&)>& res
   double scale = force_scale;
   for (int it = 0; it < newton_.max_iterations; ++it) {
     residual(d, r_);
-    rhs_free_ = model_.free_part(r_);
+    model_.free_part(r_, rhs_free_);
     const double rn = rhs_free_.norm();
     if (!std::isfinite(rn)) return false;
     if (it == 0) scale = std::max(scale, 1e-300);
@@ -428,7 +434,8 @@ bool BeamSolver::newton(Vec& d, const std::function<void(const Vec&, Vec&)>& res
     if (!dx_.allFinite()) return false;
     if (dx_.lpNorm<Eigen::Infinity>() <= newton_.increment_tolerance * L) {
       residual(d, r_);
-      rep.residual_norm = model_.free_part(r_).norm();
+      model_.free_part(r_, rhs_free_);
+      rep.residual_norm = rhs_free_.norm();
       rep.newton_iterations = it + 1;
       return true;
     }
@@ -442,53 +449,53 @@ StepReport BeamSolver::step(double dt) {
   const Vec& d0 = state_.d;
   const Vec& v0 = state_.v;
   const Vec& a0 = state_.a;
-  // Forces at t_n (generalised-α interpolates forces: Chung & Hulbert eq. 2 with f(d) interpolated).
-  Vec f_int0(model_.dofs()), f_damp0(model_.dofs());
-  model_.internal_force(d0, f_int0);
-  model_.damping_force(d0, v0, f_damp0);
-  const Vec& f_ext0 = state_.f_ext;
-  const Vec Ma0 = model_.mass() * a0;
+  const auto& M = model_.mass();
+  // The t_n part of the residual (generalised-α with interpolated forces, Chung & Hulbert eq. 2):
+  //   rhs0 = α_m M a0 + α_f [f_int(d0) + f_damp(d0, v0) − f_ext(t_n)].
+  model_.internal_force(d0, f_int_);
+  model_.damping_force(d0, v0, f_damp_);
+  model_.external_force(d0, f_ext_);  // the loads now set (those of t_{n+1})
+  rhs0_.noalias() = M * a0;
+  // Newton's force scale: the largest of the loads, the internal and the inertial forces.
+  const double force_scale = std::max({state_.f_ext.norm(), f_ext_.norm(), f_int_.norm(), rhs0_.norm(),
+                                       1e-12 * model_.section().EI / std::pow(model_.geometry().length_m, 2)});
+  rhs0_ *= g.alpha_m;
+  rhs0_ += g.alpha_f * (f_int_ + f_damp_ - state_.f_ext);
 
   // Newmark relations (Chung & Hulbert eqs. 3–4):
   //   a1 = (d1 − d0 − Δt v0)/(β Δt²) − (1/(2β) − 1) a0,   v1 = v0 + Δt((1 − γ) a0 + γ a1).
-  auto accel = [&](const Vec& d1) { return Vec((d1 - d0 - dt * v0) / (g.beta * dt * dt) - (0.5 / g.beta - 1.0) * a0); };
-  auto veloc = [&](const Vec& a1) { return Vec(v0 + dt * ((1.0 - g.gamma) * a0 + g.gamma * a1)); };
-
-  // R(d1) = M a_{1−αm} + (1−αf)[f_int + f_damp − f_ext](t_{n+1}) + αf [f_int + f_damp − f_ext](t_n).
+  auto kinematics = [&](const Vec& d1) {
+    a1_ = (d1 - d0 - dt * v0) / (g.beta * dt * dt) - (0.5 / g.beta - 1.0) * a0;
+    v1_ = v0 + dt * ((1.0 - g.gamma) * a0 + g.gamma * a1_);
+  };
+  // R(d1) = (1−α_m) M a1 + (1−α_f)[f_int + f_damp − f_ext](t_{n+1}) + rhs0.
   auto residual = [&](const Vec& d1, Vec& R) {
-    const Vec a1 = accel(d1);
-    const Vec v1 = veloc(a1);
+    kinematics(d1);
     model_.internal_force(d1, f_int_);
-    model_.damping_force(d1, v1, f_damp_);
+    model_.damping_force(d1, v1_, f_damp_);
     model_.external_force(d1, f_ext_);
-    R = model_.mass() * ((1.0 - g.alpha_m) * a1) + g.alpha_m * Ma0 +
-        (1.0 - g.alpha_f) * (f_int_ + f_damp_ - f_ext_) + g.alpha_f * (f_int0 + f_damp0 - f_ext0);
+    R.noalias() = M * a1_;
+    R *= (1.0 - g.alpha_m);
+    R += (1.0 - g.alpha_f) * (f_int_ + f_damp_ - f_ext_) + rhs0_;
   };
   const BeamModel::Coefficients c{1.0 - g.alpha_f, (1.0 - g.alpha_m) / (g.beta * dt * dt),
                                   (1.0 - g.alpha_f) * g.gamma / (g.beta * dt), 1.0 - g.alpha_f};
 
   // Predictor d1 = d0: the explicit predictor d0 + Δt v0 + Δt²/2 a0 carries the stiff axial
   // accelerations and was seen to send Newton to a spurious root at large amplitude.
-  Vec d1 = d0;
-  for (int k = 0; k < model_.dofs(); ++k)
-    if (!model_.is_free(k)) d1[k] = d0[k];
-  Vec f_ext1(model_.dofs());
-  model_.external_force(d0, f_ext1);
-  const double force_scale = std::max({f_ext1.norm(), f_int0.norm(), Ma0.norm(),
-                                       1e-12 * model_.section().EI / std::pow(model_.geometry().length_m, 2)});
+  d1_ = d0;
   StepReport rep;
-  if (!newton(d1, residual, c, rep, force_scale)) {
-    check_finite(d1, "displacement");
+  if (!newton(d1_, residual, c, rep, force_scale)) {
+    check_finite(d1_, "displacement");
     throw NumericalError("beam: Newton did not converge in step " + std::to_string(state_.steps + 1) + " (t = " +
                          fmt(state_.time_s + dt) + " s, residual " + fmt(rep.residual_norm) + " N after " +
                          std::to_string(newton_.max_iterations) +
                          " iterations); reduce [structure.time] dt or the load");
   }
-  const Vec a1 = accel(d1);
-  const Vec v1 = veloc(a1);
-  state_.d = d1;
-  state_.a = a1;
-  state_.v = v1;
+  kinematics(d1_);
+  state_.d = d1_;
+  state_.a = a1_;
+  state_.v = v1_;
   model_.external_force(state_.d, state_.f_ext);
   state_.time_s += dt;
   state_.steps += 1;

@@ -167,6 +167,7 @@ class BeamModel {
   void damping_force(const Vec& d, const Vec& v, Vec& f) const;
   Eigen::SparseMatrix<double> make_free_pattern() const;
   Vec free_part(const Vec& full) const;
+  void free_part(const Vec& full, Vec& out) const;
   void add_free(const Vec& dx_free, Vec& full, double scale = 1.0) const;
 
  private:
@@ -238,7 +239,7 @@ class BeamSolver {
   Eigen::SparseLU<Eigen::SparseMatrix<double>> lu_;
   bool analysed_ = false;
   // work vectors (no allocation in the time loop)
-  Vec r_, f_int_, f_ext_, f_damp_, dx_, rhs_free_;
+  Vec r_, f_int_, f_ext_, f_damp_, dx_, rhs_free_, a1_, v1_, d1_, rhs0_;
 };
 
 }  // namespace fsi::beam
