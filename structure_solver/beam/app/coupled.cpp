@@ -73,6 +73,11 @@ int run_coupled(const BeamScene& sc, const std::filesystem::path& out_dir, const
     p.finalize();
     out.record(solver, 0, true);
     out.fill_summary(summary, solver);
+    // Resultant of the last interface load, N (what the fluid exerted on the beam).
+    beam::Vec2 total = beam::Vec2::Zero();
+    for (std::size_t k = 0; k < n; ++k) total += body[k] * model.surface()[k].volume_m3;
+    summary.headline()["interface_force_x_N"] = total.x();
+    summary.headline()["interface_force_y_N"] = total.y();
     summary.data["newton_iterations"] = newton_total;
     summary.data["coupling_wait_s"] = p.wait_time_s();
     return 0;
