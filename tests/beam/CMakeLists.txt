@@ -19,3 +19,11 @@ if(TARGET fsi::participant)
   add_executable(example_minimal_participant ${CMAKE_SOURCE_DIR}/docs/examples/minimal_participant.cpp)
   target_link_libraries(example_minimal_participant PRIVATE fsi::participant fsi::scene CLI11::CLI11)
 endif()
+
+# Issue 7 acceptance: the flap as peridynamics and as the beam agree within 5 % (label slow).
+if(TARGET fsi-structure)
+  add_test(NAME beam_flap_pd_vs_beam
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_flap_pd_vs_beam.py
+                   ${CMAKE_BINARY_DIR}/bin ${CMAKE_SOURCE_DIR})
+  set_tests_properties(beam_flap_pd_vs_beam PROPERTIES LABELS slow TIMEOUT 900)
+endif()
