@@ -75,6 +75,12 @@ class Table:
             self.fail(k, f"found {v!r}; accepted: {', '.join(repr(c) for c in choices) or 'a string'}")
         return v
 
+    def boolean(self, k, default):
+        v = self._get(k, default, default is None)
+        if not isinstance(v, bool):
+            self.fail(k, f"expected true or false, found {v!r}")
+        return v
+
     def vec2(self, k, default):
         v = self._get(k, default, default is None)
         if not (isinstance(v, list) and len(v) == 2 and all(isinstance(x, (int, float)) for x in v)):
@@ -110,8 +116,12 @@ def cross(a, b):
 
 
 class Plate:
+    """Reads the beam's scene vocabulary (docs/beam.md) so that a scene swaps solvers by its
+    `solver` key alone: geometry, material, elements, damping as for `solver = "beam"`, plus the
+    optional [structure.plate] overrides (spring, hinge damper, density)."""
+
     def __init__(self, t):
-        g, m = t.sub("geometry"), t.sub("plate")
+        g = t.sub("geometry")
         self.root = g.vec2("root_m", [0.0, 0.0])
         d = g.vec2("direction", [0.0, 1.0])
         if np.linalg.norm(d) == 0:
@@ -121,14 +131,39 @@ class Plate:
         self.L = g.number("length_m", lo=0, lo_open=True)
         self.t = g.number("thickness_m", lo=0, lo_open=True)
         self.depth = g.number("depth_m", 1.0, lo=0, lo_open=True)
-        n = g.integer("points_per_face", 21, lo=2)
         g.finish()
-        rho = m.number("density_kg_m3", lo=0, lo_open=True)
-        self.k = m.number("spring_N_m_rad", lo=0, lo_open=True)
-        self.c = m.number("damping_N_m_s_rad", 0.0, lo=0)
-        m.finish()
+        n = t.integer("elements", 20, lo=1) + 1  # surface points per face, as the beam's nodes
+        m, pl = t.sub("material", required=False), t.sub("plate", required=False)
+        if m is None and pl is None:
+            t.fail("plate", "missing: give [structure.material] (E, nu, rho) or [structure.plate] (spring, density)")
+        rho = k_beam = None
+        if m:
+            E = m.number("youngs_modulus_Pa", lo=0, lo_open=True)
+            nu = m.number("poisson_ratio", 0.25, lo=-1, hi=0.5)
+            rho = m.number("density_kg_m3", lo=0, lo_open=True)
+            strain = m.boolean("plane_strain", True)
+            m.boolean("timoshenko", False)  # a rigid plate has no shear flexibility to model
+            m.finish()
+            E_bend = E / (1 - nu * nu) if strain else E
+            # the spring that gives the cantilever's tip deflection under a tip load: k = 3 E'I/L
+            k_beam = 3 * E_bend * self.depth * self.t ** 3 / 12 / self.L
+        self.c = 0.0
+        if pl:
+            rho = pl.number("density_kg_m3", rho, lo=0, lo_open=True)
+            self.k = pl.number("spring_N_m_rad", k_beam, lo=0, lo_open=True)
+            self.c = pl.number("damping_N_m_s_rad", 0.0, lo=0)
+            pl.finish()
+        else:
+            self.k = k_beam
+        self.rho = rho
         # moment of inertia about the hinge (rigid rectangle of length L, thickness t, depth b)
         self.I = rho * self.depth * self.t * (self.L ** 3 / 3 + self.t ** 2 * self.L / 12)
+        dm = t.sub("damping", required=False)
+        if dm:  # c_d per unit volume (as the PD and beam damping) gives c_d/rho * I about the hinge
+            self.c += dm.number("c_d_N_s_m4", 0.0, lo=0) / rho * self.I
+            self.c += dm.number("rayleigh_alpha_1_s", 0.0, lo=0) * self.I
+            self.c += dm.number("rayleigh_beta_s", 0.0, lo=0) * self.k
+            dm.finish()
         s = np.linspace(0.0, self.L, n)
         ds = np.full(n, self.L / (n - 1))
         ds[0] = ds[-1] = 0.5 * self.L / (n - 1)
@@ -220,10 +255,14 @@ def read_plate_scene(path, coupled):
     root = Table(doc, "", path)
     st = root.sub("structure")
     st.string("solver", choices=("python-plate",))
+    st.string("analysis", "dynamic", ("dynamic",))
     plate = Plate(st)
     cfg = {"csv_every": 1}
     tt = st.sub("time")
     cfg["dt_s"] = tt.number("dt_s", lo=0, lo_open=True)
+    # the plate always integrates with the average-acceleration rule; it accepts the beam's keys
+    cfg["scheme_requested"] = tt.string("scheme", "newmark", ("newmark", "generalized-alpha"))
+    tt.number("rho_inf", 1.0, lo=0, hi=1)
     if coupled:
         tt.finish(ignore=("end_time_s",))
     else:
@@ -233,11 +272,15 @@ def read_plate_scene(path, coupled):
     cfg["body_force"] = np.zeros(2)
     if ld:
         cfg["body_force"] = ld.vec2("body_force_N_m3", [0.0, 0.0])
+        # a uniform line load q (N/m) is the body force q/(t depth) on the plate's volume
+        cfg["body_force"] = cfg["body_force"] + ld.vec2("uniform_load_N_m", [0.0, 0.0]) / (plate.t * plate.depth)
         plate.tip_force = ld.vec2("tip_force_N", [0.0, 0.0])
         ld.finish()
     out = st.sub("output", required=False)
     if out:
         cfg["csv_every"] = out.integer("csv_every", 1, lo=1)
+        out.number("frame_interval_s", 0.0, lo=0)  # no VTK frames from the Python participant
+        out.boolean("vtp", True)
         out.finish()
     st.finish()
     return plate, cfg
@@ -267,6 +310,7 @@ def headline(p):
     u = p.tip_displacement()
     phi_s = p.spring_equilibrium()
     return {"tip_ux_m": float(u[0]), "tip_uy_m": float(u[1]), "tip_deflection_m": float(u @ p.n0),
+            "spring_N_m_rad": p.k,
             "tip_rotation_rad": float(p.phi), "spring_rotation_rad": float(phi_s),
             "tip_deflection_spring_m": float(p.tip_displacement(phi_s) @ p.n0),
             "spring_frequency_hz": math.sqrt(p.k / p.I) / (2 * math.pi)}
@@ -413,6 +457,10 @@ def main():
         return EXIT_BAD_SCENE
     os.makedirs(a.out, exist_ok=True)
     summary, code = {"solver": "python-plate"}, EXIT_OK
+    if not dummy:
+        summary["scheme"] = "newmark (average acceleration)"
+        if cfg.get("scheme_requested") == "generalized-alpha":
+            summary["note"] = "time.scheme = generalized-alpha requested; the plate integrates with Newmark"
     try:
         from fsi_participant import CouplingError
     except ImportError as e:

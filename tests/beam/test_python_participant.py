@@ -7,8 +7,8 @@
    sides check what they receive against the analytic values to 1e-12.
 2. The plate coupled to a constant-force fluid stub (tests/beam/constant_fluid.py): it must settle
    at the analytic spring equilibrium k phi = M(phi) of the loads it received.
-3. Solver swap: the same coupled scene run with `solver = "beam"` and the same geometry settles at
-   the beam's own static deflection (only the [structure] table differs).
+3. Solver swap: one coupled scene run twice, `solver = "beam"` then `solver = "python-plate"` (no
+   other change): the beam settles at q L^4/(8 E'I), the plate (spring 3 E'I/L) at q L^4/(6 E'I).
 Usage: test_python_participant.py BIN_DIR SOURCE_DIR
 """
 import json
@@ -177,13 +177,25 @@ class CoupledToStub(unittest.TestCase):
         # 100 N/m^3 on the plate's volume: M = b t L^2/2 = 5e-6 N m, phi = M/k = 0.025 rad
         self.assertLess(abs(h["spring_rotation_rad"] + 0.025), 1e-3 * 0.025)
 
-    def test_swapping_to_the_beam_changes_only_the_structure_table(self):
-        codes, s, logs = run_coupled(COUPLED + BEAM_SECTION, [PY, STUB], [os.path.join(BIN, "fsi-beam")])
+    def test_swapping_the_solver_changes_only_the_solver_key(self):
+        # one scene, run twice: solver = "beam", then solver = "python-plate" (no other change)
+        EI = 7340.0 / (1 - 0.0625) * 1e-3 ** 3 / 12  # plane strain E'I per metre of depth
+        q = 100.0 * 1e-3                              # 100 N/m^3 across the 1e-3 m thick flap
+        beam_scene = COUPLED + BEAM_SECTION
+        plate_scene = beam_scene.replace('solver = "beam"', 'solver = "python-plate"')
+        changed = [(a, b) for a, b in zip(beam_scene.splitlines(), plate_scene.splitlines()) if a != b]
+        self.assertEqual(changed, [('solver = "beam"', 'solver = "python-plate"')])
+        codes, s, logs = run_coupled(beam_scene, [PY, STUB], [os.path.join(BIN, "fsi-beam")])
+        self.assertEqual(codes, {"coupler": 0, "fluid": 0, "structure": 0}, logs)
+        w_beam = s["structure"]["headline"]["tip_deflection_m"]
+        # the beam: q L^4/(8 E'I) (small deflection)
+        self.assertLess(abs(w_beam + q * 1e-2 ** 4 / (8 * EI)), 1e-2 * q * 1e-2 ** 4 / (8 * EI))
+        codes, s, logs = run_coupled(plate_scene, [PY, STUB], [PY, PLATE])
         self.assertEqual(codes, {"coupler": 0, "fluid": 0, "structure": 0}, logs)
         h = s["structure"]["headline"]
-        # uniform 100 N/m^3 across the flap: q L^4/(8 E'I) with q = b t (small deflection)
-        lin = -100.0 * 1e-3 * 1e-2 ** 4 / (8 * 7340.0 / (1 - 0.0625) * 1e-3 ** 3 / 12)
-        self.assertLess(abs(h["tip_deflection_m"] - lin), 1e-2 * abs(lin))
+        # the plate: spring k = 3 E'I/L, so phi = (q L^2/2)/k and the tip moves q L^4/(6 E'I)
+        self.assertLess(abs(h["spring_N_m_rad"] - 3 * EI / 1e-2), 1e-12 * 3 * EI / 1e-2)
+        self.assertLess(abs(h["tip_deflection_m"] + q * 1e-2 ** 4 / (6 * EI)), 1e-2 * q * 1e-2 ** 4 / (6 * EI))
 
 
 if __name__ == "__main__":
