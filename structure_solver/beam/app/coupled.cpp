@@ -52,7 +52,8 @@ int run_coupled(const BeamScene& sc, const std::filesystem::path& out_dir, const
       if (b.size() != n)
         throw CouplingFailure("fsi-beam: read " + std::to_string(b.size()) + " body forces for " + std::to_string(n) +
                               " surface points");
-      for (std::size_t k = 0; k < n; ++k) body[k] = {b[k].x, b[k].y};
+      // the scene's own body force (if any) adds to the interface load, as in python-plate
+      for (std::size_t k = 0; k < n; ++k) body[k] = beam::Vec2(b[k].x, b[k].y) + sc.body_force_N_m3;
       model.set_surface_body_force(body);
       const double dt = std::min(sc.dt_s, p.max_time_step());
       const auto rep = solver.step(dt);
@@ -75,7 +76,7 @@ int run_coupled(const BeamScene& sc, const std::filesystem::path& out_dir, const
     out.fill_summary(summary, solver);
     // Resultant of the last interface load, N (what the fluid exerted on the beam).
     beam::Vec2 total = beam::Vec2::Zero();
-    for (std::size_t k = 0; k < n; ++k) total += body[k] * model.surface()[k].volume_m3;
+    for (std::size_t k = 0; k < n; ++k) total += (body[k] - sc.body_force_N_m3) * model.surface()[k].volume_m3;
     summary.headline()["interface_force_x_N"] = total.x();
     summary.headline()["interface_force_y_N"] = total.y();
     summary.data["newton_iterations"] = newton_total;
