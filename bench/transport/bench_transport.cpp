@@ -107,10 +107,11 @@ void BM_CouplerWindow(benchmark::State& state) {
 }
 
 // The floor: a ROUTER relaying the same bytes between two DEALERs, zero-copy (frames moved).
+// One ZeroMQ context (I/O thread) per actor, as with three processes.
 void BM_RawRelay(benchmark::State& state) {
   const std::size_t n = std::size_t(state.range(0));
   const int kind = int(state.range(1));
-  zmq::context_t ctx(1);
+  zmq::context_t ctx(1), ctx_a(1), ctx_b(1);
   zmq::socket_t relay(ctx, zmq::socket_type::router);
   relay.set(zmq::sockopt::linger, 5000);
   relay.bind(endpoint_for(kind, "r"));
@@ -135,7 +136,7 @@ void BM_RawRelay(benchmark::State& state) {
     }
   });
   std::thread b_thread([&] {
-    zmq::socket_t b(ctx, zmq::socket_type::dealer);
+    zmq::socket_t b(ctx_b, zmq::socket_type::dealer);
     b.set(zmq::sockopt::routing_id, "B");
     b.set(zmq::sockopt::linger, 5000);
     b.connect(ep);
@@ -149,7 +150,7 @@ void BM_RawRelay(benchmark::State& state) {
              zmq::send_flags::none);
     }
   });
-  zmq::socket_t a(ctx, zmq::socket_type::dealer);
+  zmq::socket_t a(ctx_a, zmq::socket_type::dealer);
   a.set(zmq::sockopt::routing_id, "A");
   a.set(zmq::sockopt::linger, 5000);
   a.connect(ep);

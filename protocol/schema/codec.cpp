@@ -135,13 +135,26 @@ static void fail_at(std::string_view from, std::string_view what, std::size_t i,
   throw ProtocolError(s.str());
 }
 
+// Branch-free scan (vectorises): a double is non-finite iff its exponent bits are all ones.
+static bool all_finite(const double* p, std::size_t n) {
+  std::uint64_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t b;
+    std::memcpy(&b, p + i, sizeof b);
+    bad |= std::uint64_t(((b >> 52) & 0x7ff) == 0x7ff);
+  }
+  return bad == 0;
+}
+
 void require_finite(std::span<const Vec2> v, std::string_view from, std::string_view what) {
+  if (all_finite(reinterpret_cast<const double*>(v.data()), 2 * v.size())) return;
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (!std::isfinite(v[i].x)) fail_at(from, what, i, "x", v[i].x);
     if (!std::isfinite(v[i].y)) fail_at(from, what, i, "y", v[i].y);
   }
 }
 void require_finite(std::span<const double> v, std::string_view from, std::string_view what) {
+  if (all_finite(v.data(), v.size())) return;
   for (std::size_t i = 0; i < v.size(); ++i)
     if (!std::isfinite(v[i])) {
       std::ostringstream s;
