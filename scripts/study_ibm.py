@@ -262,7 +262,11 @@ def report(db=None, _args=None):
         for r in sorted(db["cylinder"].values(), key=lambda r: (r["re"], r["nx"], r["retraction"])):
             doc = "6.00" if r["re"] == 40 else "5.55"
             L.append(f"| {r['re']} | {r['retraction']} | {r['nx']}×{r['ny']} | {r['cd']:.4f} | {r['steady']} | {r['wall_s']:.1f} | {doc} |")
-        L.append("")
+        L += ["", "The document's printed geometry (Lx = 4, Ly = 1, 120×60, D = 1, \"blockage 0.9\") is not self-consistent,",
+              "so configs/cylinder_re40.toml / _re50.toml use D = 0.25 in a 4 × 1 channel with square cells at the",
+              "document's coarse resolution (D/h = 15), Re = U_mean D/ν. The absolute Cd is therefore not comparable",
+              "with 6.00 / 5.55; what carries over is the effect of the retraction: r_d = 0.3 lowers Cd, the",
+              "direction of the document's diagnosis (its IBM body looks thicker, Cd 9–11 % high).", ""]
     if "towed" in db:
         r = db["towed"]
         L += ["## Towed cylinder vs fixed cylinder in a uniform stream (Re = 20, D/h = 10)", "",
