@@ -26,9 +26,9 @@ namespace fsi::fluid::ibm {
 
 // A numerical failure inside the IBM (non-finite velocity or force, body leaving the domain);
 // the participant maps it to exit code 3.
-class NumericalError : public std::runtime_error {
+class NumericalError : public ForcingFailure {
  public:
-  using std::runtime_error::runtime_error;
+  using ForcingFailure::ForcingFailure;
 };
 
 struct Options {

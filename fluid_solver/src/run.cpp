@@ -462,6 +462,10 @@ int FluidRun::run(const fs::path& out_dir) {
     std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", e.what());
     finish("failed", e.what());
     return 3;
+  } catch (const ForcingFailure& e) {
+    std::fprintf(stderr, "fsi-fluid: numerical failure in the immersed boundary: %s\n", e.what());
+    finish("failed", e.what());
+    return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fsi-fluid: error: %s\n", e.what());
     if (out_.empty()) out_ = out_dir;

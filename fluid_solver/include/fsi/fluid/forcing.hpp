@@ -8,6 +8,7 @@
 // and after each whole step forcing->end_step(view). Units: nondimensional (L0, U0, ρ_f).
 #pragma once
 #include <nlohmann/json_fwd.hpp>
+#include <stdexcept>
 #include <string>
 
 #include "grid.hpp"
@@ -22,6 +23,13 @@ struct FlowView {
   double t;     // time at the end of the step
   double dt;    // the step just taken
   long step;    // steps done
+};
+
+// A numerical failure inside a forcing (non-finite force, a marker leaving the domain): the
+// flow run stops with exit code 3, like a NaN in the flow itself.
+class ForcingFailure : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 class ImmersedForcing {
