@@ -23,3 +23,7 @@ target_link_libraries(fsi-structure PRIVATE fsi::structure_run fsi::structure fs
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/beam/CMakeLists.txt)
   add_subdirectory(beam)
 endif()
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fracture/CMakeLists.txt)
+  add_subdirectory(fracture)
+endif()

@@ -645,4 +645,46 @@ void PdModel::check_finite(double max_stretch_allowed) const {
   }
 }
 
+// ---- bond access (structure_solver/fracture) -------------------------------------------------
+void PdModel::for_each_bond(const std::function<void(int, int, bool)>& f) const {
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& o = off_[k];
+    for (int iy = 0; iy + o.b < lat_.ny; ++iy)
+      for (int ix = std::max(0, -o.a); ix < std::min(lat_.nx, lat_.nx - o.a); ++ix) {
+        const int g = iy * lat_.nx + ix, h = int(g + o.shift);
+        if (lat_.present[g] && lat_.present[h]) f(node_of_[g], node_of_[h], intact_[k][g] != 0);
+      }
+  }
+}
+
+long long PdModel::break_bonds(const std::function<bool(int, int)>& cut) {
+  long long broken = 0;
+  for (std::size_t k = 0; k < off_.size(); ++k) {
+    const auto& o = off_[k];
+    for (int iy = 0; iy + o.b < lat_.ny; ++iy)
+      for (int ix = std::max(0, -o.a); ix < std::min(lat_.nx, lat_.nx - o.a); ++ix) {
+        const int g = iy * lat_.nx + ix, h = int(g + o.shift);
+        if (intact_[k][g] && cut(node_of_[g], node_of_[h])) { intact_[k][g] = 0; ++broken; }
+      }
+  }
+  if (broken > 0) { accel_valid_ = false; adr_started_ = false; }
+  return broken;
+}
+
+void PdModel::rebuild_surface_correction() {
+  if (!cfg_.surface_correction) return;
+  build_surface_correction();
+  std::vector<double> row(ns_, 0.0);  // as in the constructor: Silling–Askari row sums, ADR λ
+  for (std::size_t k = 0; k < off_.size(); ++k)
+    for (int g = 0; g < ns_; ++g)
+      if (intact_[k][g]) {
+        const double w = off_[k].coef_A * corr_[k][g];
+        row[g] += w; row[g + off_[k].shift] += w;
+      }
+  max_row_stiffness_ = *std::max_element(row.begin(), row.end());
+  lambda_ = 0.5 * max_row_stiffness_;
+  accel_valid_ = false;
+  adr_started_ = false;
+}
+
 }  // namespace fsi::structure

@@ -197,6 +197,16 @@ class PdModel {
   double time_ = 0;
   long steps_ = 0;
   bool accel_valid_ = false;
+
+ public:
+  // ---- bond access (structure_solver/fracture: pre-cracks, fragments) ------------------------
+  // Calls f(i, j, intact) once for every bond present at start (i, j node ids).
+  void for_each_bond(const std::function<void(int i, int j, bool intact)>& f) const;
+  // Breaks for good every intact bond (i, j) with cut(i, j) true; returns how many it broke.
+  long long break_bonds(const std::function<bool(int i, int j)>& cut);
+  // Recomputes the surface correction from the bonds intact now (pre-cracks cut at set-up are free
+  // surfaces like the body's own), with the stable-step and relaxation bounds that depend on it.
+  void rebuild_surface_correction();
 };
 
 class NumericalFailure : public std::runtime_error {
