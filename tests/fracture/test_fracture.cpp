@@ -419,6 +419,19 @@ TEST(Sneddon, PressurisedCrackOpensAsSneddonAtMidCrack) {
   EXPECT_NEAR(r.opening_m[n / 2 + 5] / r.opening_mid_m, std::sqrt(1 - std::pow(x_half / r.a_m, 2)), 0.03);
 }
 
+TEST(Griffith, CoarsePlateFailsWithinTenPercentOfLefm) {
+  CentreCrackPlate p;   // a/b = 1/3, h/b = 2, plane stress: E′ = E = 72 GPa, G0 = 3.8 J/m²
+  p.horizon_factor = 4;
+  p.crack_cells = 8;    // δ/a = 0.47 (the resolution study: test_fracture_study, label study)
+  const auto r = run_griffith(p);
+  EXPECT_NEAR(r.failure_Pa / r.lefm_tada_Pa, 1.0, 0.10);
+  // Before the failure the crack was at equilibrium: the last stable level converged.
+  ASSERT_FALSE(r.levels.empty());
+  EXPECT_TRUE(r.levels.back().converged || r.levels.back().failed);
+  EXPECT_GT(r.bonds, 0);
+  EXPECT_GT(r.precrack_bonds, 2 * p.crack_cells);
+}
+
 TEST(Sneddon, ReferenceFormulas) {
   EXPECT_DOUBLE_EQ(sneddon_opening_m(2.0, 4.0, 3.0, 0.0), 6.0);
   EXPECT_EQ(sneddon_opening_m(2.0, 4.0, 3.0, 3.5), 0.0);
