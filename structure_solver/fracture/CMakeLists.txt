@@ -8,7 +8,8 @@ add_library(fsi_fracture
   src/quasi_static.cpp
   src/fragment_output.cpp
   src/scene_setup.cpp
-  src/validation.cpp)
+  src/validation.cpp
+  src/crack_surface.cpp)
 target_include_directories(fsi_fracture PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fsi_fracture PUBLIC fsi::structure fsi::scene fsi::io)
 target_compile_options(fsi_fracture PRIVATE -fno-math-errno)

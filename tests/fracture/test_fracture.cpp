@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "fsi/fracture/contact.hpp"
+#include "fsi/fracture/crack_surface.hpp"
 #include "fsi/fracture/fragment_output.hpp"
 #include "fsi/fracture/fragments.hpp"
 #include "fsi/fracture/precrack.hpp"
@@ -323,6 +324,48 @@ TEST(Contact, WallStopsAFallingBlock) {
   const auto f = find_fragments(m).fragments.at(0);
   EXPECT_GT(f.velocity_m_s[1], 0.5 * v);                 // bounced
   EXPECT_NEAR(f.velocity_m_s[0], 0.3 * v, 1e-9 * v);    // frictionless: tangential velocity kept
+}
+
+// ---- crack surfaces (the interface of a coupled run) --------------------------------------------
+
+TEST(CrackSurface, IntactBodyGivesTheModelsSurface) {
+  PdConfig c = plate(12, 8);
+  c.lattice = fsi::structure::lattice_from_shape(
+      Shape{{rect(0, 0, 0.012, 0.008), [] { Primitive d; d.kind = Primitive::Kind::disk; d.subtract = true;
+                                              d.center_m[0] = 0.006; d.center_m[1] = 0.004; d.radius_m = 0.002; return d; }()}},
+      1e-3, false);
+  PdModel m(c);
+  const auto a = crack_surface_nodes(m), b = m.surface_nodes();
+  EXPECT_EQ(a.nodes, b.nodes);
+  ASSERT_EQ(a.normal_x.size(), b.normal_x.size());
+  for (std::size_t k = 0; k < a.nodes.size(); ++k) {
+    EXPECT_NEAR(a.normal_x[k], b.normal_x[k], 1e-12);
+    EXPECT_NEAR(a.normal_y[k], b.normal_y[k], 1e-12);
+  }
+}
+
+TEST(CrackSurface, CrackFacesJoinTheInterfaceWithOutwardNormals) {
+  const int nx = 16, ny = 10;
+  const double dx = 1e-3;
+  PdModel m(plate(nx, ny, dx));
+  InterfaceWatch watch;
+  EXPECT_TRUE(watch.changed(crack_surface_nodes(m)));   // the first interface
+  EXPECT_FALSE(watch.changed(crack_surface_nodes(m)));  // nothing broke
+  const auto crack = segment(-dx, 5 * dx, (nx + 1) * dx, 5 * dx);
+  cut_bonds_crossing(m, std::span(&crack, 1));
+  const auto s = crack_surface_nodes(m);
+  EXPECT_TRUE(watch.changed(s));
+  EXPECT_EQ(watch.updates(), 1);
+  int lower_faces = 0, upper_faces = 0;
+  for (std::size_t k = 0; k < s.nodes.size(); ++k) {
+    const double x = m.ref_x(s.nodes[k]), y = m.ref_y(s.nodes[k]);
+    if (x < 1.5 * dx || x > (nx - 1.5) * dx) continue;       // corners of the pieces
+    if (std::abs(y - 4.5 * dx) < 1e-9) { ++lower_faces; EXPECT_NEAR(s.normal_y[k], 1.0, 1e-12); }
+    if (std::abs(y - 5.5 * dx) < 1e-9) { ++upper_faces; EXPECT_NEAR(s.normal_y[k], -1.0, 1e-12); }
+  }
+  EXPECT_EQ(lower_faces, nx - 2);
+  EXPECT_EQ(upper_faces, nx - 2);
+  EXPECT_EQ(int(s.nodes.size()), 2 * (2 * nx + 2 * 5 - 4));  // two rectangles' outlines
 }
 
 // ---- scene and output ---------------------------------------------------------------------------
