@@ -231,15 +231,17 @@ struct Collision {
   double min_gap = 1e300;       // smallest x gap between the blocks' facing columns
   double max_momentum_error = 0;
   double vx_left_after = 0, vx_right_after = 0;
+  double energy_before = 0, energy_after = 0;  // kinetic + strain (contact springs apart)
 };
 Collision collide(PdModel& m, ShortRangeContact* contact, int steps, double dt) {
   Collision r;
   const double p0[2]{total_momentum(m, 0), total_momentum(m, 1)};
+  r.energy_before = m.kinetic_energy_J() + m.strain_energy_J();
   const double scale = std::abs(m.config().density_kg_m3 * m.node_volume_m3(0) * m.vx(0)) * m.num_nodes();
   std::vector<int> label;
   for (int k = 0; k < steps; ++k) {
-    if (contact) contact->apply(m, label, {}, {});
-    m.step(dt);
+    if (contact) contact->step(m, label, {}, {}, dt);
+    else m.step(dt);
     double right_of_left = -1e300, left_of_right = 1e300;
     for (int i = 0; i < m.num_nodes(); ++i) {
       const double x = m.ref_x(i) + m.ux(i);
@@ -249,6 +251,7 @@ Collision collide(PdModel& m, ShortRangeContact* contact, int steps, double dt) 
     r.min_gap = std::min(r.min_gap, left_of_right - right_of_left);
     for (int c = 0; c < 2; ++c) r.max_momentum_error = std::max(r.max_momentum_error, std::abs(total_momentum(m, c) - p0[c]) / scale);
   }
+  r.energy_after = m.kinetic_energy_J() + m.strain_energy_J();
   const auto map = find_fragments(m);
   r.vx_left_after = map.fragments.at(0).velocity_m_s[0];
   r.vx_right_after = map.fragments.at(1).velocity_m_s[0];
@@ -268,6 +271,9 @@ TEST(Contact, KeepsApproachingFragmentsApartAndConservesMomentum) {
   EXPECT_LT(r.max_momentum_error, 1e-12);         // pair forces equal and opposite
   EXPECT_LT(r.vx_left_after, -0.5 * v);           // they bounced back
   EXPECT_GT(r.vx_right_after, 0.5 * v);
+  // The contact force is taken at the new positions in the closing half kick: no energy pumped in.
+  EXPECT_LT(r.energy_after, 1.01 * r.energy_before);
+  EXPECT_GT(r.energy_after, 0.5 * r.energy_before);
   // Without contact the same blocks pass into each other.
   PdModel free = two_blocks(dx, v);
   EXPECT_LT(collide(free, nullptr, steps, dt).min_gap, -2 * dx);
@@ -316,8 +322,7 @@ TEST(Contact, WallStopsAFallingBlock) {
   const double dt = 0.5 * contact.stable_dt(m);
   double lowest = 1e300;
   for (int k = 0, n = int(1e-3 / dt); k < n; ++k) {
-    contact.apply(m, {}, {}, {});
-    m.step(dt);
+    contact.step(m, {}, {}, {}, dt);
     for (int i = 0; i < m.num_nodes(); ++i) lowest = std::min(lowest, m.ref_y(i) + m.uy(i));
   }
   EXPECT_GT(lowest, 0.0);

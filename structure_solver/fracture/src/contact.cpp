@@ -1,5 +1,7 @@
 #include "fsi/fracture/contact.hpp"
 
+#include "fsi/fracture/quasi_static.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -46,24 +48,22 @@ void ShortRangeContact::compute(const structure::PdModel& model, std::span<const
     lo[1] = std::min(lo[1], y_y_[i]); hi[1] = std::max(hi[1], y_y_[i]);
   }
   // Cell list with cells of size d_S: every pair closer than d_S sits in the same or adjacent cells.
+  // Nodes are sorted by cell key (no grid array, so debris flying far off costs nothing).
   const double h = d_s_;
-  const long cx = long((hi[0] - lo[0]) / h) + 1, cy = long((hi[1] - lo[1]) / h) + 1;
-  if (cx * cy > 64L * n + 1024)
-    throw structure::NumericalFailure("contact: the body spread over " + std::to_string(cx) + " x " + std::to_string(cy) +
-                                      " contact cells at step " + std::to_string(model.steps()) +
-                                      " (nodes flew apart): reduce dt or check the loads");
-  head_.assign(std::size_t(cx * cy), -1);
-  next_.resize(n);
-  auto cell_of = [&](int i, long& ix, long& iy) {
-    ix = std::min(cx - 1, long((y_x_[i] - lo[0]) / h));
-    iy = std::min(cy - 1, long((y_y_[i] - lo[1]) / h));
-  };
+  auto key_of = [](long ix, long iy) { return (ix << 32) | (iy & 0xffffffffL); };
+  key_.resize(n);
+  order_.resize(n);
   for (int i = 0; i < n; ++i) {
-    long ix, iy;
-    cell_of(i, ix, iy);
-    next_[i] = head_[iy * cx + ix];
-    head_[iy * cx + ix] = i;
+    key_[i] = key_of(long((y_x_[i] - lo[0]) / h), long((y_y_[i] - lo[1]) / h));
+    order_[i] = i;
   }
+  std::sort(order_.begin(), order_.end(), [&](int a, int b) { return key_[a] < key_[b] || (key_[a] == key_[b] && a < b); });
+  sorted_key_.resize(n);
+  for (int k = 0; k < n; ++k) sorted_key_[k] = key_[order_[k]];
+  auto cell_range = [&](long key, int& b, int& e) {
+    b = int(std::lower_bound(sorted_key_.begin(), sorted_key_.end(), key) - sorted_key_.begin());
+    e = int(std::upper_bound(sorted_key_.begin() + b, sorted_key_.end(), key) - sorted_key_.begin());
+  };
   const double k = c_s_ / delta_ * dV_;  // N/m³ per metre of overlap (the ΔV_j of the pair law)
   const double ref_fraction2 = cfg_.reference_fraction * cfg_.reference_fraction;
   auto pair = [&](int i, int j) {
@@ -80,18 +80,24 @@ void ShortRangeContact::compute(const structure::PdModel& model, std::span<const
     bx[i] += g * ex; by[i] += g * ey;
     bx[j] -= g * ex; by[j] -= g * ey;
   };
-  // Each pair once: own cell (j after i in the chain) and 4 of the 8 neighbour cells.
+  // Each pair once: within a cell (later in the sorted order) and with 4 of the 8 neighbour cells.
   static constexpr int nb[4][2] = {{1, 0}, {-1, 1}, {0, 1}, {1, 1}};
-  for (long iy = 0; iy < cy; ++iy)
-    for (long ix = 0; ix < cx; ++ix)
-      for (int i = head_[iy * cx + ix]; i >= 0; i = next_[i]) {
-        for (int j = next_[i]; j >= 0; j = next_[j]) pair(i, j);
-        for (const auto& o : nb) {
-          const long jx = ix + o[0], jy = iy + o[1];
-          if (jx < 0 || jx >= cx || jy >= cy) continue;
-          for (int j = head_[jy * cx + jx]; j >= 0; j = next_[j]) pair(i, j);
-        }
-      }
+  for (int c0 = 0; c0 < n;) {
+    int c1 = c0;
+    while (c1 < n && sorted_key_[c1] == sorted_key_[c0]) ++c1;
+    const long ix = sorted_key_[c0] >> 32, iy = long(sorted_key_[c0] & 0xffffffffL);
+    for (int a = c0; a < c1; ++a) {
+      for (int b = a + 1; b < c1; ++b) pair(order_[a], order_[b]);
+    }
+    for (const auto& o : nb) {
+      if (ix + o[0] < 0) continue;
+      int b0, b1;
+      cell_range(key_of(ix + o[0], iy + o[1]), b0, b1);
+      for (int a = c0; a < c1; ++a)
+        for (int b = b0; b < b1; ++b) pair(order_[a], order_[b]);
+    }
+    c0 = c1;
+  }
   // Walls: the mirror node at distance 2g.
   for (const auto& w : cfg_.walls)
     for (int i = 0; i < n; ++i) {
@@ -114,6 +120,33 @@ void ShortRangeContact::apply(structure::PdModel& model, std::span<const int> la
     for (std::size_t i = 0; i < n; ++i) { fx_[i] += ext_bx[i]; fy_[i] += ext_by[i]; }
   }
   model.set_body_force(all_nodes_, fx_, fy_);
+}
+
+void ShortRangeContact::step(structure::PdModel& model, std::span<const int> label, std::span<const double> ext_bx,
+                             std::span<const double> ext_by, double dt) {
+  if (model.config().integrator != structure::Integrator::velocity_verlet)
+    throw std::invalid_argument("contact: the contact step needs the Verlet integrator (structure.integrator = \"verlet\")");
+  if (!primed_) apply(model, label, ext_bx, ext_by);  // fx_ = b_n (contact + external)
+  model.step(dt);
+  // Contact at the new positions; correct the closing half kick and keep b_{n+1} for the next step.
+  compute(model, label, fx_new_, fy_new_);
+  const int n = model.num_nodes();
+  if (!ext_bx.empty()) for (int i = 0; i < n; ++i) { fx_new_[i] += ext_bx[i]; fy_new_[i] += ext_by[i]; }
+  const double h = 0.5 * dt / model.config().density_kg_m3;
+  vx_.resize(n); vy_.resize(n);
+  bool changed = false;
+  for (int i = 0; i < n; ++i) {
+    vx_[i] = model.vx(i) + h * (fx_new_[i] - fx_[i]);
+    vy_[i] = model.vy(i) + h * (fy_new_[i] - fy_[i]);
+    changed = changed || fx_new_[i] != fx_[i] || fy_new_[i] != fy_[i];
+  }
+  if (changed) {
+    model.set_body_force(all_nodes_, fx_new_, fy_new_);
+    set_nodal_velocity(model, vx_, vy_);  // also makes the next step re-evaluate the acceleration
+  }
+  std::swap(fx_, fx_new_);
+  std::swap(fy_, fy_new_);
+  primed_ = true;
 }
 
 double ShortRangeContact::stable_dt(const structure::PdModel& model, int max_partners) const {

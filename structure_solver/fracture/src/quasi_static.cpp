@@ -21,23 +21,34 @@ RelaxResult relax_to_equilibrium(structure::PdModel& model, double tolerance, lo
   return r;
 }
 
-void set_nodal_displacement(structure::PdModel& model, std::span<const double> ux, std::span<const double> uy) {
+namespace {
+// PdModel sets nodal fields by reference position; node ids are the present lattice sites in
+// order, so the site index of (x, y) gives the node.
+void set_by_node(structure::PdModel& model, std::span<const double> fx, std::span<const double> fy, bool velocity) {
   const int n = model.num_nodes();
-  if (ux.size() != std::size_t(n) || uy.size() != std::size_t(n))
-    throw std::invalid_argument("set_nodal_displacement: needs one value per node (" + std::to_string(n) + ")");
-  // PdModel sets displacements by reference position; node ids are the present lattice sites in
-  // order, so the site index of (x, y) gives the node.
+  if (fx.size() != std::size_t(n) || fy.size() != std::size_t(n))
+    throw std::invalid_argument("set_nodal_displacement/velocity: needs one value per node (" + std::to_string(n) + ")");
   const auto& lat = model.config().lattice;
   std::vector<int> node_of(std::size_t(lat.nx) * lat.ny, -1);
   for (int i = 0, k = 0; i < int(node_of.size()); ++i)
     if (lat.present[i]) node_of[i] = k++;
-  model.set_displacement([&](double x, double y, double& vx, double& vy) {
+  auto field = [&](double x, double y, double& vx, double& vy) {
     const int ix = int(std::lround((x - lat.origin_m[0]) / lat.dx_m - 0.5));
     const int iy = int(std::lround((y - lat.origin_m[1]) / lat.dx_m - 0.5));
     const int node = node_of[std::size_t(iy) * lat.nx + ix];
-    vx = ux[node];
-    vy = uy[node];
-  });
+    vx = fx[node];
+    vy = fy[node];
+  };
+  if (velocity) model.set_velocity(field);
+  else model.set_displacement(field);
+}
+}  // namespace
+
+void set_nodal_displacement(structure::PdModel& model, std::span<const double> ux, std::span<const double> uy) {
+  set_by_node(model, ux, uy, false);
+}
+void set_nodal_velocity(structure::PdModel& model, std::span<const double> vx, std::span<const double> vy) {
+  set_by_node(model, vx, vy, true);
 }
 
 void nodal_displacement(const structure::PdModel& model, std::vector<double>& ux, std::vector<double>& uy) {

@@ -1,6 +1,7 @@
 // Validation studies of issue 9 (scripts/study_fracture.sh runs them and plots):
 //   fracture_study griffith --cells 8 16 32 --csv docs/fracture-griffith.csv
 //   fracture_study sneddon  --cells 10 20  --csv docs/fracture-sneddon.csv --profile docs/fracture-sneddon-profile.csv
+//   fracture_study run --scene configs/pd_crack_tension.toml --out out/crack   (a fracture scene)
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
@@ -8,7 +9,13 @@
 #include <fstream>
 #include <iostream>
 
+#include <chrono>
+
+#include <scene/scene.hpp>
+
+#include "fsi/fracture/fracture_run.hpp"
 #include "fsi/fracture/validation.hpp"
+#include "fsi/structure/pd_model.hpp"
 
 using namespace fsi::fracture;
 
@@ -39,7 +46,38 @@ int main(int argc, char** argv) {
   sn->add_option("--pressure", pressure, "crack-face pressure p (Pa)");
   sn->add_option("--tol", tol, "ADR relative residual");
   sn->add_option("--profile", profile, "write the opening profile of the finest run to this CSV");
+  auto* rn = app.add_subcommand("run", "a structure-only fracture scene (pre-cracks, contact, fragments)");
+  std::string scene_path, out_dir, name = "structure";
+  rn->add_option("--scene", scene_path, "scene file")->required();
+  rn->add_option("--out", out_dir, "output folder")->required();
+  rn->add_option("--name", name, "participant name (file prefix)");
   CLI11_PARSE(app, argc, argv);
+
+  if (*rn) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::filesystem::create_directories(out_dir);
+    fsi::io::PartSummary summary;
+    auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+    try {
+      const auto r = run_fracture_scene(scene_path, out_dir, name, summary);
+      summary.write(out_dir, name, "ok", "", wall());
+      std::printf("%ld steps, dt %.4g s: %d detached fragment(s), %lld bonds broken, max damage %.3f\n", r.steps, r.dt_s,
+                  r.fragments_detached, r.bonds_broken, r.max_damage);
+      return 0;
+    } catch (const fsi::scene::SceneError& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      summary.write(out_dir, name, "failed", e.what(), wall());
+      return 2;
+    } catch (const fsi::structure::NumericalFailure& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      summary.write(out_dir, name, "failed", e.what(), wall());
+      return 3;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s\n", e.what());
+      summary.write(out_dir, name, "failed", e.what(), wall());
+      return 1;
+    }
+  }
 
   auto open_csv = [&](const std::string& header) {
     const bool fresh = !std::filesystem::exists(csv);

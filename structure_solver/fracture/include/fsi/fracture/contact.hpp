@@ -44,6 +44,14 @@ class ShortRangeContact {
   void apply(structure::PdModel& model, std::span<const int> fragment_label, std::span<const double> external_bx_N_m3,
              std::span<const double> external_by_N_m3);
 
+  // One velocity-Verlet step with the contact force taken at the right positions: the model steps
+  // with b = external + contact(u_n); then contact(u_{n+1}) replaces contact(u_n) in the closing
+  // half kick, v_{n+1} += ½Δt (b_{n+1} − b_n)/ρ, and becomes the body force of the next step's
+  // opening kick. A lagged contact force (set once before step()) pumps energy into stiff contacts.
+  // Needs the Verlet integrator; costs one extra force evaluation per step.
+  void step(structure::PdModel& model, std::span<const int> fragment_label, std::span<const double> external_bx_N_m3,
+            std::span<const double> external_by_N_m3, double dt_s);
+
   // A time step that stays stable with the contact springs added to the bonds: the model's bound
   // with the row stiffness raised by `max_partners` contact partners (default: a close-packed 6).
   double stable_dt(const structure::PdModel& model, int max_partners = 6) const;
@@ -58,10 +66,12 @@ class ShortRangeContact {
   ContactConfig cfg_;
   double d_s_ = 0, c_s_ = 0, delta_ = 0, dV_ = 0;
   int pairs_ = 0, wall_nodes_ = 0;
-  // cell list (kept between calls: no allocation once the buckets have grown)
+  // cell list by sorted cell keys (kept between calls: no allocation once grown)
   std::vector<double> y_x_, y_y_;
-  std::vector<int> head_, next_, all_nodes_;
-  std::vector<double> fx_, fy_;
+  std::vector<long> key_, sorted_key_;
+  std::vector<int> order_, all_nodes_;
+  std::vector<double> fx_, fy_, fx_new_, fy_new_, vx_, vy_;
+  bool primed_ = false;  // the model's body force already holds external + contact(u_n)
 };
 
 }  // namespace fsi::fracture

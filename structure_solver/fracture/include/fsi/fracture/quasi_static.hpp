@@ -27,6 +27,7 @@ RelaxResult relax_to_equilibrium(structure::PdModel& model, double tolerance, lo
 // Per-node displacement (node ids as in PdModel) written into the model (velocities untouched).
 void set_nodal_displacement(structure::PdModel& model, std::span<const double> ux_m, std::span<const double> uy_m);
 void nodal_displacement(const structure::PdModel& model, std::vector<double>& ux_m, std::vector<double>& uy_m);
+void set_nodal_velocity(structure::PdModel& model, std::span<const double> vx_m_s, std::span<const double> vy_m_s);
 
 // The largest bond stretch over intact bonds at the current displacement, s = |ξ+η|/|ξ| − 1.
 double max_bond_stretch(const structure::PdModel& model);
