@@ -70,3 +70,25 @@ print("|---|---|---|---|---|---|---|---|---|")
 for r in s:
     print(f"| {int(r['m'])} | {int(r['n_a'])} | {r['m']*r['dx_m']/r['a_m']:.3f} | {int(r['nodes'])} | {r['opening_mid_m']*1e6:.5f} | "
           f"{r['sneddon_mid_m']*1e6:.5f} | {r['ratio_sneddon']:.4f} | {r['ratio_tada']:.4f} | {int(r['iterations'])} |")
+
+# The flap-impact scene's detached fragment (fracture_study run --scene configs/pd_crack_flap_impact.toml).
+flap = os.path.join(docs, "fracture-flap-impact-fragments.csv")
+if os.path.exists(flap):
+    f = [r for r in rows("fracture-flap-impact-fragments.csv") if r["detached"] == 1 and r["nodes"] >= 100]
+    fig, (b1, b2, b3) = plt.subplots(1, 3, figsize=(12, 3.5))
+    for fid in sorted({r["fragment_id"] for r in f}):
+        sel = [r for r in f if r["fragment_id"] == fid]
+        t = [r["t_s"] * 1e3 for r in sel]
+        lab = f"piece {int(fid)}"
+        b1.plot(t, [r["y_m"] * 1e3 for r in sel], ".-", ms=3, label=lab)
+        b2.plot(t, [r["vy_m_s"] for r in sel], ".-", ms=3, label=lab + " v_y")
+        b3.plot(t, [r["rotation_rad"] for r in sel], ".-", ms=3, label=lab)
+    b1.set_ylabel("centroid y (mm)")
+    b2.set_ylabel("v_y (m/s)")
+    b3.set_ylabel("rotation (rad)")
+    b1.legend(fontsize=7)
+    for b in (b1, b2, b3):
+        b.set_xlabel("t (ms)")
+    fig.suptitle("pd_crack_flap_impact: the piece that broke off (floor at y = −0.25 mm)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(docs, "fracture-flap-impact.png"), dpi=120)
