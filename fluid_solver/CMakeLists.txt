@@ -17,7 +17,8 @@ target_link_libraries(fsi_fluid PUBLIC fsi::fluid_grid fsi::scene fsi::io PkgCon
 add_library(fsi::fluid ALIAS fsi_fluid)
 
 add_subdirectory(ibm)
+add_subdirectory(adapter)  # the coupled participant (docs/fsi.md)
 
 # The fluid participant (standalone runs; the coupled adapter joins later).
 add_executable(fsi-fluid app/main.cpp)
-target_link_libraries(fsi-fluid PRIVATE fsi::fluid fsi::fluid_ibm fsi::scene fsi::io CLI11::CLI11)
+target_link_libraries(fsi-fluid PRIVATE fsi::fluid fsi::fluid_ibm fsi::scene fsi::io CLI11::CLI11 fsi::fluid_adapter)

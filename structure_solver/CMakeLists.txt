@@ -17,8 +17,10 @@ add_library(fsi_structure_run
 target_link_libraries(fsi_structure_run PUBLIC fsi::structure fsi::scene fsi::io)
 add_library(fsi::structure_run ALIAS fsi_structure_run)
 
+add_subdirectory(adapter)  # the coupled participant (docs/fsi.md)
 add_executable(fsi-structure app/main.cpp)
-target_link_libraries(fsi-structure PRIVATE fsi::structure_run fsi::structure fsi::scene fsi::io CLI11::CLI11)
+target_link_libraries(fsi-structure PRIVATE fsi::structure_run fsi::structure fsi::scene fsi::io CLI11::CLI11
+                      fsi::structure_adapter)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/beam/CMakeLists.txt)
   add_subdirectory(beam)

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "ibm/factory.hpp"
+#include "fsi/fluid/coupled.hpp"
 #include "fsi/fluid/run.hpp"
 
 int main(int argc, char** argv) {
@@ -23,9 +24,9 @@ int main(int argc, char** argv) {
   try {
     const auto scene = fsi::scene::Scene::load(scene_path);
     const auto root = scene.root();
+    // Coupled runs (and their --check) are served by the FSI adapter (fluid_solver/adapter/).
     if (!endpoint.empty() || root.has("coupling"))
-      root.fail("coupling", "coupled fluid runs are not available in this build of fsi-fluid (standalone only); "
-                            "remove [coupling] to run the fluid alone");
+      return fsi::fluid::adapter::main_coupled(scene_path, out_dir, endpoint, name, check);
     const auto fluid = root.sub("fluid");
     auto setup = fl::read_fluid_scene(fluid);
     run = std::make_unique<fl::FluidRun>(std::move(setup), name);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <iostream>
 
+#include "fsi/structure/coupled.hpp"
 #include "fsi/structure/structure_run.hpp"
 
 int main(int argc, char** argv) {
@@ -33,10 +34,11 @@ int main(int argc, char** argv) {
   try {
     auto scene = fsi::scene::Scene::load(scene_path);
     auto root = scene.root();
-    if (root.has("coupling") && endpoint.empty())
+    // Coupled runs (and their --check) are served by the FSI adapter (structure_solver/adapter/).
+    if (!endpoint.empty() || (check && root.has("coupling")))
+      return fsi::structure::adapter::main_coupled(scene_path, out_dir, endpoint, name, check);
+    if (root.has("coupling"))
       return fail(2, scene_path + ": the scene has [coupling]; run it with ./fsi run (fsi-structure needs --endpoint)");
-    if (!endpoint.empty())
-      return fail(2, "coupled runs (--endpoint) are served by the FSI adapter, not yet part of fsi-structure");
     auto cfg = fsi::structure::read_run_config(root.sub("structure"),
                                                std::filesystem::path(scene_path).parent_path());
     if (check) return 0;

@@ -1,0 +1,424 @@
+#include "fsi/fluid/coupled.hpp"
+
+#include <participant/participant.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "fsi/fluid/run.hpp"
+#include "fsi/fluid/surface_markers.hpp"
+#include "ibm/factory.hpp"
+#include "ibm/immersed_boundary.hpp"
+
+namespace fsi::fluid::adapter {
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+// [fluid.coupling]: what only a coupled fluid needs (docs/fsi.md §1).
+struct CouplingOptions {
+  double marker_spacing = 1.0;      // in grid cells h
+  int forcing_iterations = 2;       // N_s (Breugem 2012)
+  double startup_time = 0;          // fluid-only run around the rigid body before the coupling (L0/U0)
+  double startup_tolerance = 0;     // stop the start-up early once the body force changes less than this per unit time
+  std::string startup_state = "fluid_startup.state";  // relative to the output directory
+  bool reuse_startup = true;        // reload a matching saved start-up instead of recomputing it
+};
+
+CouplingOptions read_options(const scene::Table& fluid) {
+  CouplingOptions o;
+  if (auto c = fluid.sub_opt("coupling")) {
+    o.marker_spacing = c->number_or("marker_spacing", 1.0, scene::Range::between(0.25, 4.0));
+    o.forcing_iterations = int(c->integer_or("forcing_iterations", 2, scene::Range::between(1, 50)));
+    o.startup_time = c->number_or("startup_time", 0.0, scene::Range::non_negative());
+    o.startup_tolerance = c->number_or("startup_tolerance", 0.0, scene::Range::non_negative());
+    o.startup_state = c->string_or("startup_state", o.startup_state);
+    o.reuse_startup = c->boolean_or("reuse_startup", true);
+    c->finish();
+  }
+  return o;
+}
+
+// The coupled run's forcing: the IBM (scene bodies + the structure's surfaces), plus the coupling
+// figures in the part summary.
+class CoupledForcing final : public ImmersedForcing {
+ public:
+  explicit CoupledForcing(std::unique_ptr<ibm::ImmersedBoundary> ib) : ib_(std::move(ib)) {}
+  ibm::ImmersedBoundary& ib() { return *ib_; }
+  void apply(Field& u, Field& v, double dt_k, double t_k, int k) override { ib_->apply(u, v, dt_k, t_k, k); }
+  void end_step(const FlowView& f) override { ib_->end_step(f); }
+  void write_output(const std::string& dir, int frame, const FlowView& f) override { ib_->write_output(dir, frame, f); }
+  void add_summary(nlohmann::json& s) const override {
+    ib_->add_summary(s);
+    for (auto& [k, v] : extra.items()) s[k] = v;
+    for (auto& [k, v] : extra_headline.items()) s["headline"][k] = v;
+  }
+  double max_body_speed() const override { return ib_->max_body_speed(); }
+  nlohmann::json extra = nlohmann::json::object(), extra_headline = nlohmann::json::object();
+
+ private:
+  std::unique_ptr<ibm::ImmersedBoundary> ib_;
+};
+
+std::atomic<bool> g_signal{false};
+extern "C" void on_signal(int) {
+  g_signal = true;
+  fsi::Participant::request_stop();
+}
+
+// The surfaces built from the structure's interface, in mesh order.
+struct Surfaces {
+  std::vector<MarkerChain> chains;
+  std::vector<double> xy0, dv;  // all markers: reference positions and volumes
+  std::size_t size() const { return dv.size(); }
+};
+
+void add_surfaces(ibm::ImmersedBoundary& ib, const Surfaces& s, const std::string& peer, int iterations,
+                  std::vector<ibm::DeformableSurface*>& out) {
+  out.clear();
+  for (std::size_t c = 0; c < s.chains.size(); ++c) {
+    const auto& ch = s.chains[c];
+    out.push_back(&ib.add_surface(std::make_unique<ibm::DeformableSurface>(
+        peer + (s.chains.size() > 1 ? std::to_string(c) : ""), ch.xy, ch.dv, ch.closed, iterations)));
+  }
+}
+
+std::array<double, 2> total_force(const std::vector<ibm::DeformableSurface*>& surfaces) {
+  std::array<double, 2> f{0, 0};
+  for (auto* s : surfaces) {
+    auto t = s->total_force_on_fluid_nd();
+    f[0] += t[0], f[1] += t[1];
+  }
+  return f;
+}
+
+// The peer's part summary (it writes it right after its own finalize); null if it never appears.
+nlohmann::json read_peer_summary(const fs::path& path, double wait_s) {
+  const auto t0 = Clock::now();
+  while (since(t0) < wait_s) {
+    if (fs::exists(path)) {
+      try {
+        std::ifstream f(path);
+        return nlohmann::json::parse(f);
+      } catch (...) {
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+int main_coupled(const std::string& scene_path, const std::string& out_dir, const std::string& endpoint,
+                 const std::string& name, bool check) {
+  const auto t_launch = Clock::now();
+  auto bad_scene = [&](const std::string& msg) {
+    std::fprintf(stderr, "%s\n", msg.c_str());
+    if (!check) {
+      io::PartSummary s;
+      fs::create_directories(out_dir);
+      s.write(out_dir, name, "failed", msg, since(t_launch));
+    }
+    return scene::exit_code_bad_scene;
+  };
+
+  // ---- scene ---------------------------------------------------------------------------------
+  CouplingOptions opt;
+  std::unique_ptr<FluidRun> run;
+  std::unique_ptr<ibm::ImmersedBoundary> ib, startup_ib;
+  std::string fluid_text;
+  std::optional<scene::Scene> scene_doc;
+  try {
+    scene_doc = scene::Scene::load(scene_path);
+    const auto root = scene_doc->root();
+    if (!root.has("coupling"))
+      root.fail("fluid", "fsi-fluid --endpoint needs a scene with a [coupling] table (or run it without --endpoint)");
+    const auto fluid = root.sub("fluid");
+    opt = read_options(fluid);  // read first: read_fluid_scene's finish() then accepts [fluid.coupling]
+    auto setup = read_fluid_scene(fluid);
+    if (!setup.reference.given)
+      fluid.fail("reference", "a coupled fluid needs [fluid.reference] length_m, velocity_m_s, density_kg_m3 (its unit system)");
+    if (!(setup.time.dt > 0))
+      fluid.fail("time", "a coupled fluid needs a fixed step [fluid.time] dt (the coupling window), not cfl");
+    run = std::make_unique<FluidRun>(std::move(setup), name);
+    ib = ibm::make_immersed_boundary(fluid, run->solver().grid());
+    startup_ib = ibm::make_immersed_boundary(fluid, run->solver().grid());
+    std::ostringstream os;
+    os << *scene_doc->raw()["fluid"].as_table();
+    fluid_text = os.str();
+  } catch (const scene::SceneError& e) {
+    return bad_scene(e.what());
+  } catch (const InputError& e) {
+    return bad_scene(e.what());
+  } catch (const std::invalid_argument& e) {
+    return bad_scene(std::string(e.what()) + " (" + scene_path + ")");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fsi-fluid: %s\n", e.what());
+    return 1;
+  }
+  if (check) return 0;
+  if (endpoint.empty())
+    return bad_scene(scene_path + ": the scene has [coupling]; run it with ./fsi run (fsi-fluid needs --endpoint)");
+
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_signal);
+  const fs::path out(out_dir);
+  fs::create_directories(out);
+  FlowSolver& S = run->solver();
+  const Grid& g = S.grid();
+  const FluidSetup& setup = run->setup();
+  const double h = std::max(g.dx, g.dy), dt = setup.time.dt;
+  const double T0 = setup.reference.time_s();
+
+  std::unique_ptr<fsi::Participant> participant;
+  CoupledForcing* forcing = nullptr;
+  std::vector<ibm::DeformableSurface*> surfaces;
+  double startup_wall_s = 0, compute_s = 0, output_s = 0, coupled_wall_s = 0;
+  long windows_done = 0;
+  bool begun = false;
+  auto finish_failed = [&](const std::string& msg) {
+    if (begun) return run->finish("failed", msg);
+    io::PartSummary s;
+    s.data["windows"] = windows_done;
+    s.write(out, name, "failed", msg, since(t_launch));
+  };
+  try {
+    participant = std::make_unique<fsi::Participant>(name, endpoint);
+    fsi::Participant& p = *participant;
+    p.set_role(fsi::Role::Fluid);
+    p.set_units(fsi::UnitSystem::nondimensional(setup.reference.length_m, setup.reference.velocity_m_s,
+                                                setup.reference.density_kg_m3));
+    p.set_time_step(dt);
+    p.set_depth_m(1.0);  // 2D: per metre of depth, as the structure's node volumes
+    p.initialize();      // no mesh in the Hello: the markers come from the structure's surface
+
+    // ---- markers from the structure's interface ----
+    Surfaces sf;
+    {
+      const auto pts = p.peer_points();  // in L0
+      if (pts.size() < 2)
+        throw CouplingError("the structure '" + p.peer_name() + "' declared " + std::to_string(pts.size()) +
+                            " interface points; the fluid needs at least 2 to place markers");
+      sf.chains = resample_surface({reinterpret_cast<const double*>(pts.data()), 2 * pts.size()}, opt.marker_spacing * h, h);
+      for (auto& c : sf.chains) {
+        sf.xy0.insert(sf.xy0.end(), c.xy.begin(), c.xy.end());
+        sf.dv.insert(sf.dv.end(), c.dv.begin(), c.dv.end());
+      }
+      for (std::size_t l = 0; l < sf.size(); ++l)
+        if (!(sf.xy0[2 * l] > 0 && sf.xy0[2 * l] < g.lx && sf.xy0[2 * l + 1] > 0 && sf.xy0[2 * l + 1] < g.ly))
+          throw CouplingError("marker " + std::to_string(l) + " of the structure's surface lies at (" + fmt(sf.xy0[2 * l]) +
+                              ", " + fmt(sf.xy0[2 * l + 1]) + ") L0, outside the fluid domain [0, " + fmt(g.lx) + "] x [0, " +
+                              fmt(g.ly) + "]: place the body inside the channel (constrained nodes are not coupled)");
+      std::fprintf(stderr, "%s: %zu IBM markers on %zu surface chain(s) from %zu interface points of '%s' (spacing %g h)\n",
+                   name.c_str(), sf.size(), sf.chains.size(), pts.size(), p.peer_name().c_str(), opt.marker_spacing);
+      std::vector<fsi::Vec2> mesh(sf.size());
+      for (std::size_t l = 0; l < sf.size(); ++l) mesh[l] = {sf.xy0[2 * l], sf.xy0[2 * l + 1]};
+      p.set_mesh(mesh, sf.dv);  // MeshUpdate: the coupler maps between these markers and the nodes
+    }
+
+    // ---- start-up: the flow around the rigid body (seed §5), saved and reloaded ----
+    {
+      const auto t0 = Clock::now();
+      std::vector<ibm::DeformableSurface*> rigid;
+      add_surfaces(*startup_ib, sf, p.peer_name(), opt.forcing_iterations, rigid);
+      std::ostringstream key;
+      key.precision(17);
+      key << fluid_text << "|markers";
+      for (double v : sf.xy0) key << ' ' << v;
+      key << "|N_s " << opt.forcing_iterations << "|startup " << opt.startup_time << ' ' << opt.startup_tolerance;
+      const std::uint64_t fp = fingerprint(key.str());
+      const fs::path state_path = fs::path(opt.startup_state).is_absolute() ? fs::path(opt.startup_state) : out / opt.startup_state;
+      FlowState st;
+      std::string why;
+      nlohmann::json su;
+      su["time"] = opt.startup_time;
+      su["state_file"] = state_path.string();
+      if (opt.startup_time > 0 && opt.reuse_startup && load_flow_state(state_path, fp, S.u().data.size(), st, why)) {
+        S.restore_state(st);
+        su["reloaded"] = true;
+        su["time_reached"] = st.t;
+        std::fprintf(stderr, "%s: start-up state reloaded from %s (t = %g)\n", name.c_str(), state_path.string().c_str(), st.t);
+      } else if (opt.startup_time > 0) {
+        if (opt.reuse_startup) std::fprintf(stderr, "%s: computing the start-up (%s)\n", name.c_str(), why.c_str());
+        S.set_forcing(startup_ib.get());
+        io::Progress progress(name + " start-up: ", opt.startup_time);
+        double check_t = S.time() + 1.0, f_prev = 0, change = -1;
+        bool steady = false;
+        const double tol = 1e-12 * std::max(1.0, opt.startup_time);
+        while (S.time() < opt.startup_time - tol && !steady) {
+          if (g_signal) throw CouplingError("stopped by a signal during the start-up");
+          const double step = std::min(dt, opt.startup_time - S.time());
+          S.step(step);
+          S.check_finite();
+          if (step > 1.5 * S.stable_dt())
+            throw NumericalFailure("start-up: dt = " + fmt(step) + " exceeds the stability limit " + fmt(S.stable_dt()) +
+                                       " at t = " + fmt(S.time()) + "; lower [fluid.time] dt",
+                                   S.steps(), "u", 0, 0);
+          startup_ib->end_step(S.view(step));
+          if (S.time() >= check_t) {  // relative change of the body force over one time unit
+            const auto F = total_force(rigid);
+            const double mag = std::hypot(F[0], F[1]);
+            change = mag > 0 ? std::abs(mag - f_prev) / mag : 1.0;
+            steady = opt.startup_tolerance > 0 && change < opt.startup_tolerance;
+            f_prev = mag;
+            check_t += 1.0;
+          }
+          progress.update(S.time(), S.steps());
+        }
+        progress.finish(S.time(), S.steps());
+        S.set_forcing(nullptr);
+        st = S.save_state();
+        save_flow_state(state_path, st, fp);
+        su["reloaded"] = false;
+        su["time_reached"] = S.time();
+        su["steady"] = steady;
+        su["force_change_per_unit_time"] = change;
+        const auto F = total_force(rigid);
+        su["force_on_fluid_nd"] = {F[0], F[1]};
+      }
+      startup_wall_s = since(t0);
+      su["wall_s"] = startup_wall_s;
+      S.set_time(0.0);  // the coupled run starts at t = 0 from the start-up's flow
+      startup_ib.reset();
+      auto cf = std::make_unique<CoupledForcing>(std::move(ib));
+      forcing = cf.get();
+      add_surfaces(forcing->ib(), sf, p.peer_name(), opt.forcing_iterations, surfaces);
+      forcing->extra["startup"] = su;
+      run->set_forcing(std::move(cf));
+    }
+
+    // ---- the coupled windows ----
+    const std::size_t n = sf.size();
+    std::vector<double> xy(2 * n), vel(2 * n);
+    std::vector<fsi::Vec2> force(n);
+    io::CsvWriter csv(out / (name + "_interface.csv"),
+                      {"t", "t_s", "window", "iterations", "force_on_fluid_x_nd", "force_on_fluid_y_nd",
+                       "max_marker_displacement_nd", "slip_error"});
+    FlowState checkpoint;
+    run->begin(out);
+    begun = true;
+    const auto t_coupled = Clock::now();
+    double max_disp = 0;
+    while (p.coupling_ongoing()) {
+      if (p.requires_writing_checkpoint()) checkpoint = S.save_state();
+      const auto d = p.read(fsi::fields::displacements);  // ΔX_l = u_i / L0, mapped by the coupler
+      const auto v = p.read(fsi::fields::velocities);
+      max_disp = 0;
+      for (std::size_t l = 0; l < n; ++l) {
+        xy[2 * l] = sf.xy0[2 * l] + d[l].x;
+        xy[2 * l + 1] = sf.xy0[2 * l + 1] + d[l].y;
+        vel[2 * l] = v[l].x;
+        vel[2 * l + 1] = v[l].y;
+        max_disp = std::max(max_disp, std::hypot(d[l].x, d[l].y));
+      }
+      std::size_t off = 0;
+      for (auto* s : surfaces) {
+        const std::size_t m = s->size();
+        s->set_markers(std::span(xy).subspan(2 * off, 2 * m), std::span(vel).subspan(2 * off, 2 * m));
+        off += m;
+      }
+      const double step = std::min(dt, p.max_time_step());
+      const auto t0 = Clock::now();
+      run->advance(step);  // RK3 + projection with the IBM forcing toward the marker velocities
+      compute_s += since(t0);
+      off = 0;
+      for (auto* s : surfaces) {
+        const auto f = s->force_on_fluid_nd();  // F_l ΔV_l on the fluid, step average
+        for (std::size_t l = 0; l < s->size(); ++l) force[off + l] = {f[2 * l], f[2 * l + 1]};
+        off += s->size();
+      }
+      p.write(fsi::fields::marker_forces, force);
+      const unsigned window = p.window(), iteration = p.iteration();
+      p.advance(step);
+      if (p.requires_reading_checkpoint()) {
+        S.restore_state(checkpoint);
+        continue;
+      }
+      const auto t1 = Clock::now();
+      ++windows_done;
+      const auto F = total_force(surfaces);
+      csv.row({S.time(), S.time() * T0, double(window), double(iteration + 1), F[0], F[1], max_disp,
+               forcing->ib().slip_error()});
+      output_s += since(t1);
+    }
+    coupled_wall_s = since(t_coupled);
+    const std::string peer = p.peer_name();
+    p.finalize();
+
+    // ---- timing breakdown: fluid, structure, communication (docs/fsi.md §5) ----
+    const auto ps = read_peer_summary(out / (peer + ".summary.json"), 10.0);
+    nlohmann::json timing = {{"startup_s", startup_wall_s},   {"coupled_wall_s", coupled_wall_s},
+                             {"fluid_s", compute_s},          {"fluid_output_s", output_s},
+                             {"fluid_wait_s", p.wait_time_s()}, {"fluid_exchange_s", p.exchange_time_s()}};
+    double structure_s = -1, structure_out = 0;
+    if (ps.is_object() && ps.contains("timing")) {
+      structure_s = ps["timing"].value("compute_s", 0.0);
+      structure_out = ps["timing"].value("output_s", 0.0);
+    }
+    if (structure_s >= 0) {
+      const bool serial = p.scheme() == SchemeKind::ExplicitSerial || p.scheme() == SchemeKind::ImplicitSerial;
+      const double fl = compute_s + output_s, st = structure_s + structure_out;
+      const double busy = serial ? fl + st : std::max(fl, st);
+      const double comm = std::max(0.0, coupled_wall_s - busy);
+      timing["structure_s"] = structure_s;
+      timing["structure_output_s"] = structure_out;
+      timing["communication_s"] = comm;
+      timing["comm_share"] = coupled_wall_s > 0 ? comm / coupled_wall_s : 0.0;
+      forcing->extra_headline["comm_share"] = timing["comm_share"];
+      std::fprintf(stderr,
+                   "timing (coupled phase %.1f s wall, %ld windows, %s): fluid %.1f s (%.0f%%), structure %.1f s (%.0f%%), "
+                   "output %.1f s, communication %.2f s (%.1f%%); fluid-only start-up %.1f s\n",
+                   coupled_wall_s, windows_done, scheme_name(p.scheme()), compute_s, 100 * compute_s / coupled_wall_s,
+                   structure_s, 100 * structure_s / coupled_wall_s, output_s + structure_out, comm,
+                   100 * comm / coupled_wall_s, startup_wall_s);
+    } else {
+      std::fprintf(stderr, "timing: the structure's part summary did not appear; fluid %.1f s of %.1f s coupled wall\n",
+                   compute_s, coupled_wall_s);
+    }
+    forcing->extra["timing"] = timing;
+    forcing->extra_headline["timing"] = timing;
+    forcing->extra["markers"] = n;
+    forcing->extra["marker_chains"] = sf.chains.size();
+    forcing->extra["windows"] = windows_done;
+    forcing->extra["scheme"] = scheme_name(p.scheme());
+    run->finish("ok");
+    return 0;
+  } catch (const fsi::CouplingError& e) {
+    std::fprintf(stderr, "fsi-fluid: coupling failure: %s\n", e.what());
+    finish_failed(e.what());
+    return fsi::exit_code_coupling_failure;
+  } catch (const NumericalFailure& e) {
+    std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", e.what());
+    if (participant) participant->abort(std::string("fsi-fluid: numerical failure: ") + e.what());
+    finish_failed(e.what());
+    return 3;
+  } catch (const ibm::NumericalError& e) {
+    std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", e.what());
+    if (participant) participant->abort(std::string("fsi-fluid: numerical failure: ") + e.what());
+    finish_failed(e.what());
+    return 3;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fsi-fluid: error: %s\n", e.what());
+    if (participant) participant->abort(std::string("fsi-fluid: ") + e.what());
+    finish_failed(e.what());
+    return 1;
+  }
+}
+
+}  // namespace fsi::fluid::adapter

@@ -1,0 +1,9 @@
+# The structure's coupling interface (no messaging) and the coupled PD participant (docs/fsi.md).
+add_library(fsi_structure_interface interface.cpp)
+target_include_directories(fsi_structure_interface PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(fsi_structure_interface PUBLIC fsi::structure)
+add_library(fsi::structure_interface ALIAS fsi_structure_interface)
+
+add_library(fsi_structure_adapter coupled.cpp)
+target_link_libraries(fsi_structure_adapter PUBLIC fsi::structure_interface fsi::structure_run fsi::participant)
+add_library(fsi::structure_adapter ALIAS fsi_structure_adapter)

@@ -1,0 +1,377 @@
+#include "fsi/structure/coupled.hpp"
+
+#include <participant/participant.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <iostream>
+#include <sstream>
+
+#include "fsi/structure/interface.hpp"
+#include "fsi/structure/structure_run.hpp"
+
+namespace fsi::structure::adapter {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+// [structure.coupling]: what only a coupled run needs (docs/fsi.md §2).
+struct CouplingOptions {
+  LoadHold hold = LoadHold::constant;
+  double frame_interval_s = 0;    // 0: about 20 frames over the run
+  std::string tip_watch;          // the watch point reported as `tip` (default: the first)
+  double stats_from_fraction = 0.5;  // tip statistics over the last fraction of the run
+  double max_displacement_m = 0;  // divergence guard: 0 = the body's largest extent
+  long check_every = 1;           // windows between the finiteness / stretch checks
+  double fictitious_mass_kg_m3 = 0;  // rho_a of the fictitious-mass stabilisation (Baek & Karniadakis 2012)
+  bool window_mean_velocity = true;  // write (u_{k+1} - u_k)/dt_window: filters sub-window vibrations
+};
+
+CouplingOptions read_options(const scene::Table& s) {
+  CouplingOptions o;
+  if (auto c = s.sub_opt("coupling")) {
+    o.hold = load_hold_from_name(c->string_or("load_hold", "constant", {"constant", "linear"}));
+    o.frame_interval_s = c->number_or("frame_interval_s", 0.0, scene::Range::non_negative());
+    o.tip_watch = c->string_or("tip_watch", "");
+    o.stats_from_fraction = c->number_or("stats_fraction", 0.5, scene::Range{0.0, 1.0, true, false});
+    o.max_displacement_m = c->number_or("max_displacement_m", 0.0, scene::Range::non_negative());
+    o.check_every = c->integer_or("check_every", 1, scene::Range::at_least(1));
+    o.fictitious_mass_kg_m3 = c->number_or("fictitious_mass_kg_m3", 0.0, scene::Range::non_negative());
+    o.window_mean_velocity =
+        c->string_or("velocity", "window_mean", {"window_mean", "instantaneous"}) == "window_mean";
+    c->finish();
+  }
+  return o;
+}
+
+std::atomic<bool> g_signal{false};
+extern "C" void on_signal(int) {
+  g_signal = true;
+  fsi::Participant::request_stop();
+}
+
+}  // namespace
+
+int main_coupled(const std::string& scene_path, const std::string& out_dir, const std::string& endpoint,
+                 const std::string& name, bool check) {
+  const auto start = Clock::now();
+  io::PartSummary summary;
+  auto fail = [&](int code, const std::string& msg) {
+    std::cerr << "fsi-structure: " << msg << "\n";
+    if (!check) {
+      try {
+        std::filesystem::create_directories(out_dir);
+        summary.write(out_dir, name, "failed", msg, since(start));
+      } catch (...) {
+      }
+    }
+    return code;
+  };
+
+  // ---- scene -> model ---------------------------------------------------------------------
+  RunConfig cfg;
+  CouplingOptions opt;
+  std::unique_ptr<PdModel> model;
+  std::vector<int> constrained, iface;
+  double dt_s = 0;
+  try {
+    auto scene = scene::Scene::load(scene_path);
+    auto root = scene.root();
+    if (!root.has("coupling"))
+      root.fail("structure", "fsi-structure --endpoint needs a scene with a [coupling] table (or run it without --endpoint)");
+    const auto st = root.sub("structure");
+    opt = read_options(st);  // read first: read_run_config's finish() then accepts [structure.coupling]
+    cfg = read_run_config(st, std::filesystem::path(scene_path).parent_path());
+    if (cfg.static_solve) st.fail("static", "a coupled structure runs in time; remove [structure.static]");
+    if (!cfg.loads.empty()) st.fail("load", "a coupled structure gets its loads from the coupler; remove [[structure.load]]");
+    // Fictitious mass (Baek & Karniadakis 2012, eq. 9 in explicit form): the inertia carries
+    // rho_s + rho_a, and rho_a times the previous window's acceleration is added back as a load,
+    //   (rho_s + rho_a) u_tt = f_int + b - c_d u_t + rho_a (v_k - v_{k-1}) / dt_window,
+    // which leaves every equilibrium and slow motion unchanged and damps the window-to-window
+    // added-mass oscillation of explicit coupling.
+    cfg.pd.density_kg_m3 += opt.fictitious_mass_kg_m3;
+    model = std::make_unique<PdModel>(cfg.pd);
+    apply_setup(*model, cfg);
+    for (const auto& b : cfg.boundaries) {
+      const auto n = select_nodes(*model, b.region);
+      constrained.insert(constrained.end(), n.begin(), n.end());
+    }
+    iface = ordered_interface(*model, constrained);
+    if (iface.empty()) st.fail("geometry", "the body has no unconstrained surface node to couple");
+    const double stable = model->stable_dt();
+    dt_s = cfg.dt_s > 0 ? cfg.dt_s : cfg.dt_safety * stable;
+    if (dt_s > stable && !cfg.force_dt)
+      throw TimeStepRefused("structure.time.dt_s = " + fmt(dt_s) + " s exceeds the stable time step " + fmt(stable) +
+                            " s: lower dt_s or set force_dt = true");
+    if (!opt.tip_watch.empty()) {
+      bool found = false;
+      for (auto& w : cfg.watches) found |= w.name == opt.tip_watch;
+      if (!found) st.fail("coupling", "tip_watch = '" + opt.tip_watch + "' names no [[structure.watch]]");
+    }
+  } catch (const scene::SceneError& e) {
+    return fail(2, e.what());
+  } catch (const TimeStepRefused& e) {
+    return fail(2, e.what());
+  } catch (const std::invalid_argument& e) {
+    return fail(2, std::string(e.what()) + " (" + scene_path + ")");
+  } catch (const std::exception& e) {
+    return fail(1, e.what());
+  }
+  if (check) return 0;
+  if (endpoint.empty()) return fail(2, scene_path + ": the scene has [coupling]; run it with ./fsi run (needs --endpoint)");
+
+  std::signal(SIGTERM, on_signal);
+  std::signal(SIGINT, on_signal);
+  PdModel& m = *model;
+  const std::filesystem::path out(out_dir);
+  std::filesystem::create_directories(out);
+  const std::size_t n = iface.size();
+
+  // watch points: the tip (point A) first
+  std::vector<WatchSpec> watches = cfg.watches;
+  if (!opt.tip_watch.empty())
+    std::stable_partition(watches.begin(), watches.end(), [&](const WatchSpec& w) { return w.name == opt.tip_watch; });
+  std::vector<int> watch_nodes;
+  std::vector<std::string> cols{"t_s", "window", "iterations"};
+  for (auto& w : watches) {
+    watch_nodes.push_back(m.nearest_node(w.point_m[0], w.point_m[1]));
+    for (const char* c : {"_ux_m", "_uy_m"}) cols.push_back(w.name + c);
+  }
+  for (const char* c : {"load_x_N", "load_y_N", "kinetic_energy_J", "max_displacement_m"}) cols.push_back(c);
+
+  std::unique_ptr<fsi::Participant> participant;
+  auto& sd = summary.data;
+  double compute_s = 0, output_s = 0, coupled_wall_s = 0;
+  long windows_done = 0, iterations_total = 0;
+  unsigned iterations_max = 0;
+  std::vector<double> tip_t, tip_ux, tip_uy;
+  try {
+    participant = std::make_unique<fsi::Participant>(name, endpoint);
+    fsi::Participant& p = *participant;
+    p.set_role(fsi::Role::Structure);
+    p.set_units(fsi::UnitSystem::si());
+    p.set_time_step(dt_s);
+    p.set_depth_m(cfg.pd.dimension == Dimension::chain_1d ? 1.0 : cfg.pd.thickness_m);
+    std::vector<fsi::Vec2> points(n);
+    std::vector<double> volumes(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      points[k] = {m.ref_x(iface[k]), m.ref_y(iface[k])};
+      volumes[k] = m.node_volume_m3(iface[k]);
+    }
+    p.set_mesh(points, volumes);
+    p.initialize();
+    const unsigned N = p.substeps();
+    const double window_s = p.window_length();
+    const double t_end = window_s * p.windows();
+    if (std::abs(N * dt_s - window_s) > 1e-9 * window_s)
+      throw CouplingError("the coupler's window " + fmt(window_s) + " s is not " + std::to_string(N) + " steps of " +
+                          fmt(dt_s) + " s");
+    // Body extent: the divergence guard's default.
+    double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+    for (int k = 0; k < m.num_nodes(); ++k) {
+      lo[0] = std::min(lo[0], m.ref_x(k)), hi[0] = std::max(hi[0], m.ref_x(k));
+      lo[1] = std::min(lo[1], m.ref_y(k)), hi[1] = std::max(hi[1], m.ref_y(k));
+    }
+    const double max_disp = opt.max_displacement_m > 0 ? opt.max_displacement_m : std::max(hi[0] - lo[0], hi[1] - lo[1]);
+    const double frame_dt = opt.frame_interval_s > 0 ? opt.frame_interval_s : t_end / 20.0;
+
+    io::CsvWriter csv(out / (name + "_watch.csv"), cols);
+    std::vector<double> row(cols.size());
+    io::PvdSeries pvd(out, name);
+    io::PvdSeries ipvd(out, name + "_interface");
+    auto write_frame = [&] {
+      const auto t0 = Clock::now();
+      const int nn = m.num_nodes();
+      std::vector<double> xy(2 * nn), u(2 * nn), v(2 * nn);
+      for (int i = 0; i < nn; ++i) {  // deformed configuration, displacement and velocity as arrays
+        u[2 * i] = m.ux(i), u[2 * i + 1] = m.uy(i);
+        v[2 * i] = m.vx(i), v[2 * i + 1] = m.vy(i);
+        xy[2 * i] = m.ref_x(i) + u[2 * i], xy[2 * i + 1] = m.ref_y(i) + u[2 * i + 1];
+      }
+      const auto d = m.damage();
+      auto path = pvd.next_frame(".vtp");
+      io::write_vtp(path, xy, {{"displacement", 2, u}, {"velocity", 2, v}, {"damage", 1, d}}, m.time_s());
+      pvd.add(path, m.time_s());
+      output_s += since(t0);
+    };
+    std::vector<double> ux(n), uy(n), vx(n), vy(n), ux_start(n, 0.0), uy_start(n, 0.0);
+    m.displacement(iface, ux_start, uy_start);
+    std::vector<fsi::Vec2> wu(n), wv(n), b_in(n);
+    InterfaceLoad load(iface, opt.hold);
+    const int nn = m.num_nodes();
+    std::vector<int> all_nodes(nn);
+    for (int k = 0; k < nn; ++k) all_nodes[k] = k;
+    std::vector<double> v_prev_x(nn, 0.0), v_prev_y(nn, 0.0), v_now_x(nn), v_now_y(nn), bg_x(nn, 0.0), bg_y(nn, 0.0);
+    const double rho_a = opt.fictitious_mass_kg_m3;
+    if (rho_a > 0) load.set_background(bg_x, bg_y);
+    PdState checkpoint;
+    std::vector<double> load_checkpoint;
+    write_frame();
+    double next_frame_t = frame_dt;
+    unsigned step_in_window = 0;
+    io::Progress progress(name + ": ", t_end);
+    const auto t_coupled = Clock::now();
+    while (p.coupling_ongoing()) {
+      if (p.requires_writing_checkpoint()) checkpoint = m.save_state();
+      if (step_in_window == 0) {
+        const auto b = p.read(fsi::fields::body_force_density);  // N/m^3, converted and mapped by the coupler
+        load.set_window_load({reinterpret_cast<const double*>(b.data()), 2 * b.size()});
+      }
+      const double dt = std::min(dt_s, p.max_time_step());
+      const auto t0 = Clock::now();
+      load.apply(m, double(step_in_window + 1) / double(N));
+      m.step(dt);  // seed eq. 2.10 with the damping of eq. 5.1
+      compute_s += since(t0);
+      ++step_in_window;
+      const bool window_end = step_in_window == N;
+      if (window_end) {
+        m.displacement(iface, ux, uy);
+        if (opt.window_mean_velocity) {
+          // the velocity the markers move with over the window, (u_{k+1} - u_k) / dt_window: the fluid
+          // cannot resolve the structure's vibrations within a window (seed §4), so they are filtered
+          for (std::size_t k = 0; k < n; ++k) vx[k] = (ux[k] - ux_start[k]) / window_s, vy[k] = (uy[k] - uy_start[k]) / window_s;
+        } else {
+          m.velocity(iface, vx, vy);
+        }
+        for (std::size_t k = 0; k < n; ++k) wu[k] = {ux[k], uy[k]}, wv[k] = {vx[k], vy[k]};
+        p.write(fsi::fields::displacements, wu);
+        p.write(fsi::fields::velocities, wv);
+      }
+      const unsigned window = p.window(), iteration = p.iteration();
+      p.advance(dt);
+      if (!window_end) continue;
+      step_in_window = 0;
+      if (p.requires_reading_checkpoint()) {  // implicit: the window is repeated
+        m.restore_state(checkpoint);
+        continue;
+      }
+      ux_start = ux, uy_start = uy;
+      // ---- the window is accepted ----
+      const auto t1 = Clock::now();
+      const auto F = load.total_force_N(m);
+      load.accept_window();
+      if (rho_a > 0) {  // the fictitious-mass load of the next window: rho_a (v_k - v_{k-1}) / dt_window
+        m.velocity(all_nodes, v_now_x, v_now_y);
+        for (int k = 0; k < nn; ++k) {
+          bg_x[k] = rho_a * (v_now_x[k] - v_prev_x[k]) / window_s;
+          bg_y[k] = rho_a * (v_now_y[k] - v_prev_y[k]) / window_s;
+        }
+        std::swap(v_prev_x, v_now_x), std::swap(v_prev_y, v_now_y);
+        load.set_background(bg_x, bg_y);
+      }
+      ++windows_done;
+      iterations_total += iteration + 1;
+      iterations_max = std::max(iterations_max, iteration + 1);
+      double umax = 0;
+      for (std::size_t k = 0; k < n; ++k) umax = std::max(umax, std::hypot(ux[k], uy[k]));
+      if (windows_done % opt.check_every == 0 || !std::isfinite(umax)) m.check_finite(cfg.max_stretch);
+      if (umax > max_disp)
+        throw NumericalFailure("the coupled solution diverged in window " + std::to_string(window) + " (t = " +
+                               fmt(m.time_s()) + " s): interface displacement " + fmt(umax) + " m exceeds " +
+                               fmt(max_disp) + " m ([structure.coupling] max_displacement_m). Explicit coupling is "
+                               "unstable when the structure is light against the fluid it moves (added-mass effect): "
+                               "use an implicit scheme, more damping, or a denser structure");
+      std::size_t c = 0;
+      row[c++] = m.time_s();
+      row[c++] = window;
+      row[c++] = iteration + 1;
+      for (int wn : watch_nodes) row[c++] = m.ux(wn), row[c++] = m.uy(wn);
+      row[c++] = F[0];
+      row[c++] = F[1];
+      row[c++] = m.kinetic_energy_J();
+      row[c++] = umax;
+      csv.row(row);
+      if (!watch_nodes.empty()) {
+        tip_t.push_back(m.time_s());
+        tip_ux.push_back(m.ux(watch_nodes[0]));
+        tip_uy.push_back(m.uy(watch_nodes[0]));
+      }
+      output_s += since(t1);
+      if (m.time_s() >= next_frame_t - 1e-9 * window_s) {
+        write_frame();
+        while (next_frame_t <= m.time_s() + 1e-9 * window_s) next_frame_t += frame_dt;
+      }
+      progress.update(m.time_s(), windows_done);
+    }
+    coupled_wall_s = since(t_coupled);
+    progress.finish(m.time_s(), windows_done);
+    p.finalize();
+    if (pvd.frames() == 0 || tip_t.empty() || tip_t.back() != m.time_s()) write_frame();
+  } catch (const fsi::CouplingError& e) {
+    sd["windows_done"] = windows_done;
+    return fail(4, e.what());
+  } catch (const NumericalFailure& e) {
+    if (participant) participant->abort(std::string("fsi-structure: numerical failure: ") + e.what());
+    sd["windows_done"] = windows_done;
+    return fail(3, std::string("numerical failure: ") + e.what());
+  } catch (const std::exception& e) {
+    if (participant) participant->abort(std::string("fsi-structure: ") + e.what());
+    sd["windows_done"] = windows_done;
+    return fail(1, e.what());
+  }
+
+  // ---- summary ------------------------------------------------------------------------------
+  sd["solver"] = "peridynamics";
+  sd["coupled"] = true;
+  sd["nodes"] = m.num_nodes();
+  sd["bonds"] = m.num_bonds();
+  sd["interface_nodes"] = n;
+  sd["spacing_m"] = m.dx_m();
+  sd["dt_s"] = dt_s;
+  sd["dt_stable_s"] = m.stable_dt();
+  sd["damping_kg_m3_s"] = cfg.pd.damping_kg_m3_s;
+  sd["fictitious_mass_kg_m3"] = opt.fictitious_mass_kg_m3;
+  sd["density_kg_m3"] = cfg.pd.density_kg_m3 - opt.fictitious_mass_kg_m3;
+  sd["load_hold"] = opt.hold == LoadHold::linear ? "linear" : "constant";
+  sd["velocity"] = opt.window_mean_velocity ? "window_mean" : "instantaneous";
+  sd["steps"] = m.steps();
+  sd["time_s"] = m.time_s();
+  sd["windows"] = windows_done;
+  sd["timing"] = {{"compute_s", compute_s},
+                  {"output_s", output_s},
+                  {"wait_s", participant->wait_time_s()},
+                  {"exchange_s", participant->exchange_time_s()},
+                  {"coupled_wall_s", coupled_wall_s},
+                  {"ns_per_bond_step", m.steps() > 0 ? 1e9 * compute_s / (double(m.steps()) * double(m.num_bonds())) : 0.0}};
+  auto& h = summary.headline();
+  h = nlohmann::json::object();
+  h["coupling_iterations_mean"] = windows_done > 0 ? double(iterations_total) / double(windows_done) : 0.0;
+  h["coupling_iterations_max"] = iterations_max;
+  h["max_damage"] = [&] {
+    const auto d = m.damage();
+    return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
+  }();
+  if (!tip_t.empty()) {
+    const double t_from = tip_t.back() * (1.0 - opt.stats_from_fraction);
+    const SeriesStats sx = series_stats(tip_t, tip_ux, t_from), sy = series_stats(tip_t, tip_uy, t_from);
+    nlohmann::json tip = {{"watch", watches[0].name},
+                          {"point_m", {m.ref_x(watch_nodes[0]), m.ref_y(watch_nodes[0])}},
+                          {"final", sx.final},
+                          {"mean", sx.mean},
+                          {"amplitude", sx.amplitude},
+                          {"frequency_hz", sx.frequency_hz},
+                          {"max", *std::max_element(tip_ux.begin(), tip_ux.end())},
+                          {"min", *std::min_element(tip_ux.begin(), tip_ux.end())},
+                          {"uy_final", sy.final},
+                          {"uy_mean", sy.mean},
+                          {"stats_from_s", t_from},
+                          {"units", "m (x displacement of the watch point), Hz"}};
+    h["tip"] = tip;
+    sd["tip"] = tip;
+  }
+  summary.write(out_dir, name, "ok", "", since(start));
+  return 0;
+}
+
+}  // namespace fsi::structure::adapter

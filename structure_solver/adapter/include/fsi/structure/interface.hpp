@@ -1,0 +1,63 @@
+// The coupling interface of a peridynamic body, without any messaging (docs/fsi.md §2):
+//   - which nodes form the wetted surface (surface nodes of the lattice that no boundary
+//     condition constrains), ordered along the surface so that the fluid can resample them;
+//   - loads as body-force densities b_i on those nodes, held constant over a coupling window or
+//     interpolated linearly from the previous window's (scene option);
+//   - statistics of a watch-point time series (final value, mean, amplitude, dominant frequency).
+// Units: SI (m, s, N/m^3).
+#pragma once
+#include <array>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "fsi/structure/pd_model.hpp"
+
+namespace fsi::structure::adapter {
+
+// Surface nodes of `model` minus `constrained`, ordered along the surface: consecutive entries
+// are lattice neighbours (distance <= sqrt(2) dx); a jump larger than that starts a new chain.
+// Each chain starts at an end node (one neighbour) when it has one, so open chains run end to end.
+std::vector<int> ordered_interface(const PdModel& model, std::span<const int> constrained);
+
+// How the load of a window is applied over its N sub-steps (seed §4: the fluid is called every N
+// structure steps).
+enum class LoadHold { constant, linear };
+LoadHold load_hold_from_name(const std::string& name);  // "constant" | "linear"
+
+// The body-force density on the interface nodes over one window.
+class InterfaceLoad {
+ public:
+  InterfaceLoad(std::vector<int> nodes, LoadHold hold);
+  const std::vector<int>& nodes() const { return nodes_; }
+  // The load the coupler delivered for this window (N/m^3, interleaved x,y per node).
+  void set_window_load(std::span<const double> b_xy);
+  // Apply b(t) for the sub-step ending at fraction `theta` of the window (0 < theta <= 1):
+  // constant: b = b_k;  linear: b = b_{k-1} + theta (b_k - b_{k-1}); plus the background.
+  void apply(PdModel& model, double theta);
+  // A body-force density on every node (N/m^3, per node id) added to the interface load, held over
+  // the window: the fictitious-mass term of the coupled adapter (docs/fsi.md §3). Empty: none.
+  void set_background(std::span<const double> bx_all, std::span<const double> by_all);
+  // Accept the window (its load becomes b_{k-1} of the next one).
+  void accept_window();
+  // Total force the load applies, sum_i b_i dV_i (N, per the model's depth): the check of the
+  // exchanged force (docs/fsi.md §4).
+  std::array<double, 2> total_force_N(const PdModel& model) const;
+
+ private:
+  std::vector<int> nodes_;
+  LoadHold hold_;
+  std::vector<double> prev_, next_, bx_, by_, bg_x_, bg_y_;
+  std::vector<int> all_, slot_;  // every node id; slot of each node in the interface (-1: none)
+  bool have_prev_ = false;
+};
+
+struct SeriesStats {
+  double final = 0, mean = 0, amplitude = 0, frequency_hz = 0, min = 0, max = 0;
+};
+// Over the samples with t >= t_from: mean, amplitude (max - min)/2, and the dominant frequency of
+// the mean-free signal (peak of its discrete Fourier transform, refined by a parabola through the
+// peak's neighbours); frequency 0 when the signal does not oscillate (fewer than two crossings).
+SeriesStats series_stats(std::span<const double> t, std::span<const double> x, double t_from);
+
+}  // namespace fsi::structure::adapter

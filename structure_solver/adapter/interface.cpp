@@ -1,0 +1,199 @@
+#include "fsi/structure/interface.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace fsi::structure::adapter {
+
+std::vector<int> ordered_interface(const PdModel& model, std::span<const int> constrained) {
+  const SurfaceNodes s = model.surface_nodes();
+  std::vector<char> fixed(model.num_nodes(), 0);
+  for (int n : constrained) fixed.at(n) = 1;
+  std::vector<int> pool;
+  for (int n : s.nodes)
+    if (!fixed[n]) pool.push_back(n);
+  if (pool.empty()) return pool;
+
+  // Lattice neighbours among the pool: reference positions sit on a lattice of spacing dx.
+  const double dx = model.dx_m();
+  // Sites sit at cell centres (k + 1/2) dx of the lattice: floor() is robust, rounding is not.
+  const double* origin = model.config().lattice.origin_m;
+  auto cell = [&](double x, int d) { return long(std::floor((x - origin[d]) / dx)); };
+  auto key = [&](int n) {
+    const long ix = cell(model.ref_x(n), 0), iy = cell(model.ref_y(n), 1);
+    return (ix << 32) ^ (iy & 0xffffffffL);
+  };
+  std::unordered_map<long, int> where;  // lattice key -> index into pool
+  for (std::size_t k = 0; k < pool.size(); ++k) where[key(pool[k])] = int(k);
+  std::vector<std::vector<int>> nb(pool.size());
+  for (std::size_t k = 0; k < pool.size(); ++k) {
+    const long ix = cell(model.ref_x(pool[k]), 0), iy = cell(model.ref_y(pool[k]), 1);
+    for (int b = -1; b <= 1; ++b)
+      for (int a = -1; a <= 1; ++a) {
+        if (a == 0 && b == 0) continue;
+        auto it = where.find(((ix + a) << 32) ^ ((iy + b) & 0xffffffffL));
+        if (it != where.end()) nb[k].push_back(it->second);
+      }
+  }
+  // Walk chains: from an unvisited node with the fewest unvisited neighbours (an end if the chain
+  // is open), always stepping to the nearest unvisited neighbour (axis before diagonal).
+  std::vector<char> seen(pool.size(), 0);
+  std::vector<int> order;
+  order.reserve(pool.size());
+  auto unvisited_degree = [&](int k) {
+    int d = 0;
+    for (int j : nb[k]) d += !seen[j];
+    return d;
+  };
+  auto dist2 = [&](int a, int b) {
+    const double ex = model.ref_x(pool[a]) - model.ref_x(pool[b]), ey = model.ref_y(pool[a]) - model.ref_y(pool[b]);
+    return ex * ex + ey * ey;
+  };
+  for (std::size_t done = 0; done < pool.size();) {
+    int start = -1, best = 1 << 30;
+    for (std::size_t k = 0; k < pool.size(); ++k)
+      if (!seen[k]) {
+        const int d = unvisited_degree(int(k));
+        if (d < best) best = d, start = int(k);
+      }
+    int cur = start;
+    while (cur >= 0) {
+      seen[cur] = 1;
+      order.push_back(pool[cur]);
+      ++done;
+      int next = -1;
+      double dbest = 1e300;
+      for (int j : nb[cur])
+        if (!seen[j]) {
+          // nearest first; among equals the one with fewer free neighbours (stay on the rim)
+          const double d = dist2(cur, j) + 1e-6 * dx * dx * unvisited_degree(j);
+          if (d < dbest) dbest = d, next = j;
+        }
+      cur = next;
+    }
+  }
+  return order;
+}
+
+LoadHold load_hold_from_name(const std::string& name) {
+  if (name == "constant") return LoadHold::constant;
+  if (name == "linear") return LoadHold::linear;
+  throw std::invalid_argument("unknown load hold '" + name + "'; accepted: constant, linear");
+}
+
+InterfaceLoad::InterfaceLoad(std::vector<int> nodes, LoadHold hold) : nodes_(std::move(nodes)), hold_(hold) {
+  const std::size_t n = nodes_.size();
+  prev_.assign(2 * n, 0.0);
+  next_.assign(2 * n, 0.0);
+  bx_.assign(n, 0.0);
+  by_.assign(n, 0.0);
+}
+
+void InterfaceLoad::set_window_load(std::span<const double> b) {
+  if (b.size() != next_.size())
+    throw std::invalid_argument("interface load: " + std::to_string(b.size() / 2) + " values for " +
+                                std::to_string(nodes_.size()) + " interface nodes");
+  std::copy(b.begin(), b.end(), next_.begin());
+  if (!have_prev_) prev_ = next_;  // the first window: nothing to interpolate from
+}
+
+void InterfaceLoad::set_background(std::span<const double> bx_all, std::span<const double> by_all) {
+  bg_x_.assign(bx_all.begin(), bx_all.end());
+  bg_y_.assign(by_all.begin(), by_all.end());
+}
+
+void InterfaceLoad::apply(PdModel& model, double theta) {
+  const double w = hold_ == LoadHold::linear ? theta : 1.0;
+  if (bg_x_.empty()) {
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      bx_[i] = prev_[2 * i] + w * (next_[2 * i] - prev_[2 * i]);
+      by_[i] = prev_[2 * i + 1] + w * (next_[2 * i + 1] - prev_[2 * i + 1]);
+    }
+    model.set_body_force(nodes_, bx_, by_);
+    return;
+  }
+  const int nn = model.num_nodes();
+  if (int(bg_x_.size()) != nn || int(bg_y_.size()) != nn)
+    throw std::invalid_argument("interface load: the background needs one value per node");
+  if (all_.size() != std::size_t(nn)) {
+    all_.resize(nn);
+    slot_.assign(nn, -1);
+    for (int k = 0; k < nn; ++k) all_[k] = k;
+    for (std::size_t i = 0; i < nodes_.size(); ++i) slot_[nodes_[i]] = int(i);
+    bx_.resize(nn), by_.resize(nn);
+  }
+  for (int k = 0; k < nn; ++k) {
+    double x = bg_x_[k], y = bg_y_[k];
+    if (const int i = slot_[k]; i >= 0) {
+      x += prev_[2 * i] + w * (next_[2 * i] - prev_[2 * i]);
+      y += prev_[2 * i + 1] + w * (next_[2 * i + 1] - prev_[2 * i + 1]);
+    }
+    bx_[k] = x, by_[k] = y;
+  }
+  model.set_body_force(all_, bx_, by_);
+}
+
+void InterfaceLoad::accept_window() {
+  prev_ = next_;
+  have_prev_ = true;
+}
+
+std::array<double, 2> InterfaceLoad::total_force_N(const PdModel& model) const {
+  std::array<double, 2> f{0, 0};
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    const double dV = model.node_volume_m3(nodes_[i]);
+    f[0] += next_[2 * i] * dV;  // seed §4: F_i = b_i dV_i
+    f[1] += next_[2 * i + 1] * dV;
+  }
+  return f;
+}
+
+SeriesStats series_stats(std::span<const double> t, std::span<const double> x, double t_from) {
+  SeriesStats s;
+  if (t.empty() || t.size() != x.size()) return s;
+  s.final = x.back();
+  std::size_t i0 = 0;
+  while (i0 + 1 < t.size() && t[i0] < t_from) ++i0;
+  const std::size_t n = t.size() - i0;
+  double sum = 0;
+  s.min = s.max = x[i0];
+  for (std::size_t i = i0; i < t.size(); ++i) sum += x[i], s.min = std::min(s.min, x[i]), s.max = std::max(s.max, x[i]);
+  s.mean = sum / double(n);
+  s.amplitude = 0.5 * (s.max - s.min);
+  // crossings of the mean: no oscillation without at least two
+  int crossings = 0;
+  for (std::size_t i = i0 + 1; i < t.size(); ++i) crossings += (x[i - 1] - s.mean) * (x[i] - s.mean) < 0;
+  if (crossings < 2 || n < 8) return s;
+  // DFT of the mean-free signal on a uniform resampling (the samples are windows: uniform already)
+  const double T = t.back() - t[i0];
+  if (!(T > 0)) return s;
+  const std::size_t kmax = std::min<std::size_t>(n / 2, 4096);
+  std::vector<double> power(kmax + 1, 0.0);
+  for (std::size_t k = 1; k <= kmax; ++k) {
+    double re = 0, im = 0;
+    const double w = 2.0 * std::numbers::pi * double(k) / double(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double v = x[i0 + i] - s.mean;
+      re += v * std::cos(w * double(i));
+      im -= v * std::sin(w * double(i));
+    }
+    power[k] = re * re + im * im;
+  }
+  std::size_t kp = 1;
+  for (std::size_t k = 2; k <= kmax; ++k)
+    if (power[k] > power[kp]) kp = k;
+  double shift = 0;
+  if (kp > 1 && kp < kmax) {
+    const double a = power[kp - 1], b = power[kp], c = power[kp + 1];
+    const double den = a - 2 * b + c;
+    if (den != 0) shift = std::clamp(0.5 * (a - c) / den, -0.5, 0.5);
+  }
+  const double dt = T / double(n - 1);
+  s.frequency_hz = (double(kp) + shift) / (double(n) * dt);
+  return s;
+}
+
+}  // namespace fsi::structure::adapter
