@@ -31,7 +31,10 @@ int main(int argc, char** argv) {
     auto setup = fl::read_fluid_scene(fluid);
     run = std::make_unique<fl::FluidRun>(std::move(setup), name);
     run->set_forcing(fl::ibm::make_from_scene(fluid, run->solver().grid()));
-    if (check) return 0;
+    if (check) return 0;  // [fluid] is valid; [coupling] belongs to the coupler
+    if (!endpoint.empty() || root.has("coupling"))
+      root.fail("coupling", "coupled fluid runs are not available in this build of fsi-fluid (standalone only); "
+                            "remove [coupling] to run the fluid alone");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     if (!check) {
