@@ -14,7 +14,8 @@ SchemeKind parse_scheme(const std::string& s) {
 
 CouplerConfig read_config(const scene::Table& t) {
   CouplerConfig c;
-  const std::string scheme = t.string_or("scheme", "explicit-serial", {"explicit-serial", "explicit-parallel"});
+  const std::string scheme =
+      t.string_or("scheme", "explicit-serial", {"explicit-serial", "explicit-parallel", "implicit-serial"});
   c.scheme = parse_scheme(scheme);
   c.endpoint = t.string_or("endpoint", c.endpoint);
   if (c.endpoint.rfind("tcp://", 0) != 0 && c.endpoint.rfind("ipc://", 0) != 0)
@@ -33,6 +34,20 @@ CouplerConfig read_config(const scene::Table& t) {
   c.heartbeat_timeout_s = t.number_or("heartbeat_timeout_s", c.heartbeat_timeout_s, scene::Range::between(0.1, 60));
   c.finalize_timeout_s = t.number_or("finalize_timeout_s", c.finalize_timeout_s, scene::Range::positive());
   c.max_message_mb = t.number_or("max_message_mb", c.max_message_mb, scene::Range::between(0.001, 2047));
+  c.tolerance = t.number_or("tolerance", c.tolerance, scene::Range{0.0, 1.0, true, false});
+  c.max_iterations = unsigned(t.integer_or("max_iterations", c.max_iterations, scene::Range::between(1, 1000)));
+  if (auto a = t.sub_opt("acceleration")) {
+    c.acceleration = a->string_or("type", c.acceleration, {"constant", "aitken", "iqn-ils"});
+    c.relaxation = a->number_or("relaxation", c.relaxation, scene::Range{0.0, 1.0, true, false});
+    c.reused_windows = int(a->integer_or("reused_windows", c.reused_windows, scene::Range::between(0, 1000)));
+    c.max_columns = int(a->integer_or("max_columns", c.max_columns, scene::Range::between(1, 10000)));
+    c.filter = a->string_or("filter", c.filter, {"none", "QR1", "QR2"});
+    c.filter_limit = a->number_or("filter_limit", c.filter_limit, scene::Range::non_negative());
+    a->finish();
+  }
+  if (c.scheme == SchemeKind::ExplicitSerial || c.scheme == SchemeKind::ExplicitParallel)
+    for (const char* k : {"tolerance", "max_iterations", "acceleration"})
+      if (t.has(k)) t.fail(k, std::string("'") + k + "' is for implicit schemes; set scheme = \"implicit-serial\" or remove it");
   t.finish();
   return c;
 }

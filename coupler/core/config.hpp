@@ -22,6 +22,18 @@ struct CouplerConfig {
   double heartbeat_timeout_s = 5.0;             // frozen peer detection (ZMQ heartbeats); a killed peer is seen at once
   double finalize_timeout_s = 5.0;
   double max_message_mb = 1024.0;
+  // implicit schemes (docs/fsi.md §6): fixed-point iterations per window on the structure's
+  // interface displacements and velocities, converged when ‖x̃ − x‖/‖x̃‖ of the displacements
+  // falls below `tolerance`, at most `max_iterations` (then the window is accepted unconverged
+  // and counted), accelerated by [coupling.acceleration] (coupler/acceleration).
+  double tolerance = 1e-3;
+  unsigned max_iterations = 30;
+  std::string acceleration = "iqn-ils";
+  double relaxation = 0.5;
+  int reused_windows = 8;
+  int max_columns = 100;
+  std::string filter = "QR2";
+  double filter_limit = 1e-2;
 };
 
 // Reads and validates [coupling]; errors name file:line:key (scene::SceneError).

@@ -40,7 +40,16 @@ void Coupler::request_stop() { g_stop = true; }
 
 Coupler::Coupler(CouplerConfig cfg, std::string out_dir) : cfg_(std::move(cfg)), out_dir_(std::move(out_dir)) {
   t_start_ = Clock::now();
-  scheme_ = make_scheme(cfg_.scheme);
+  ImplicitOptions io;
+  io.tolerance = cfg_.tolerance;
+  io.max_iterations = cfg_.max_iterations;
+  io.acceleration = cfg_.acceleration;
+  io.relaxation = cfg_.relaxation;
+  io.reused_windows = cfg_.reused_windows;
+  io.max_columns = cfg_.max_columns;
+  io.filter = cfg_.filter;
+  io.filter_limit = cfg_.filter_limit;
+  scheme_ = make_scheme(cfg_.scheme, io);
   fluid_.name = cfg_.fluid;
   fluid_.role = Role::Fluid;
   structure_.name = cfg_.structure;
@@ -57,7 +66,7 @@ Coupler::Coupler(CouplerConfig cfg, std::string out_dir) : cfg_(std::move(cfg)),
   if (!out_dir_.empty()) {
     std::filesystem::create_directories(out_dir_);
     csv_.open(out_dir_ + "/coupling.csv");
-    csv_ << "window,time_s,iterations,max_force_N,max_displacement_m,wait_s,exchange_s\n";
+    csv_ << "window,time_s,iterations,max_force_N,max_displacement_m,wait_s,exchange_s,residual\n";
   }
 }
 
@@ -493,13 +502,40 @@ void Coupler::send(Side side, const WindowControl& c) {
   win_exchange_s_ += since(t0);
 }
 
-void Coupler::log_window(unsigned k) {
+Eigen::VectorXd Coupler::structure_output() const {
+  const std::size_t n = structure_.out1.size();
+  Eigen::VectorXd x(4 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    x[2 * i] = structure_.out1[i].x, x[2 * i + 1] = structure_.out1[i].y;
+    x[2 * n + 2 * i] = structure_.out2[i].x, x[2 * n + 2 * i + 1] = structure_.out2[i].y;
+  }
+  return x;
+}
+
+void Coupler::set_structure_output(const Eigen::VectorXd& x) {
+  const std::size_t n = structure_.points.size();
+  if (std::size_t(x.size()) != 4 * n) failure("coupler", "internal: accelerated interface vector has the wrong length");
+  structure_.own1.resize(n), structure_.own2.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    structure_.own1[i] = {x[2 * i], x[2 * i + 1]};
+    structure_.own2[i] = {x[2 * n + 2 * i], x[2 * n + 2 * i + 1]};
+  }
+  structure_.out1 = structure_.own1;
+  structure_.out2 = structure_.own2;
+}
+
+void Coupler::record_iteration(unsigned, double residual) { last_residual_ = residual; }
+
+void Coupler::log_window(unsigned k, const WindowReport& r) {
   total_wait_s_ += win_wait_s_;
   total_exchange_s_ += win_exchange_s_;
+  iterations_total_ += r.iterations;
+  iterations_max_ = std::max(iterations_max_, r.iterations);
+  if (!r.converged) ++unconverged_windows_;
   if (csv_) {
     csv_.precision(12);
-    csv_ << k << "," << double(k + 1) * window_s_ << ",1," << max_force_N_ << "," << max_disp_m_ << "," << win_wait_s_ << ","
-         << win_exchange_s_ << "\n";
+    csv_ << k << "," << double(k + 1) * window_s_ << "," << r.iterations << "," << max_force_N_ << "," << max_disp_m_ << ","
+         << win_wait_s_ << "," << win_exchange_s_ << "," << last_residual_ << "\n";
   }
   win_wait_s_ = win_exchange_s_ = 0;
 }
@@ -562,8 +598,8 @@ void Coupler::run() {
     handshake();
     scheme_->start(*this);
     for (unsigned k = 0; k < windows_; ++k) {
-      scheme_->run_window(k, k + 1 == windows_, *this);
-      log_window(k);
+      const WindowReport rep = scheme_->run_window(k, k + 1 == windows_, *this);
+      log_window(k, rep);
       windows_done_ = k + 1;
     }
     finalize_all();
@@ -595,7 +631,14 @@ nlohmann::json Coupler::summary() const {
   j["substeps"] = structure_.substeps;
   j["mapping"] = cfg_.mapping;
   j["comm"] = {{"wait_s", total_wait_s_}, {"exchange_s", total_exchange_s_}, {"bytes_in", bytes_in_}, {"bytes_out", bytes_out_}};
-  j["headline"] = {{"windows_done", windows_done_}};
+  const double it_mean = windows_done_ > 0 ? double(iterations_total_) / windows_done_ : 0.0;
+  j["coupling_iterations"] = {{"mean", it_mean}, {"max", iterations_max_}, {"unconverged_windows", unconverged_windows_}};
+  j["headline"] = {{"windows_done", windows_done_},
+                   {"coupling_iterations_mean", it_mean},
+                   {"coupling_iterations_max", iterations_max_},
+                   {"unconverged_windows", unconverged_windows_}};
+  if (cfg_.scheme == SchemeKind::ImplicitSerial || cfg_.scheme == SchemeKind::ImplicitParallel)
+    j["implicit"] = {{"tolerance", cfg_.tolerance}, {"max_iterations", cfg_.max_iterations}, {"acceleration", cfg_.acceleration}};
   return j;
 }
 

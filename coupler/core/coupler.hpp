@@ -49,6 +49,7 @@ struct PeerState {
   transport::Frame last;
   bool has_output = false;
   std::span<const Vec2> out1, out2;  // fluid: marker_forces; structure: displacements, velocities
+  std::vector<Vec2> own1, own2;      // implicit schemes: an accelerated output replacing the received one
 };
 
 class Coupler final : private Exchange {
@@ -68,6 +69,9 @@ class Coupler final : private Exchange {
  private:
   void receive(Side side) override;
   void send(Side side, const WindowControl& control) override;
+  Eigen::VectorXd structure_output() const override;
+  void set_structure_output(const Eigen::VectorXd& x) override;
+  void record_iteration(unsigned iteration, double residual) override;
 
   void handshake();
   void welcome(PeerState& to, const PeerState& peer);
@@ -84,7 +88,7 @@ class Coupler final : private Exchange {
   void send_to(PeerState& p, flatbuffers::FlatBufferBuilder& b, wire::Body type, flatbuffers::Offset<void> body);
   [[noreturn]] void failure(const std::string& culprit, const std::string& what, int code = 4);
   void abort_all(const CouplingFailure& f);
-  void log_window(unsigned k);
+  void log_window(unsigned k, const WindowReport& r);
 
   CouplerConfig cfg_;
   std::string out_dir_;
@@ -102,6 +106,9 @@ class Coupler final : private Exchange {
   // per-window statistics
   double win_wait_s_ = 0, win_exchange_s_ = 0, max_force_N_ = 0, max_disp_m_ = 0;
   double total_wait_s_ = 0, total_exchange_s_ = 0;
+  double last_residual_ = 0;
+  unsigned long iterations_total_ = 0;
+  unsigned iterations_max_ = 0, unconverged_windows_ = 0;
   std::uint64_t bytes_in_ = 0, bytes_out_ = 0;
   std::ofstream csv_;
   std::chrono::steady_clock::time_point t_start_;

@@ -11,6 +11,8 @@
 #pragma once
 #include "schema/codec.hpp"
 
+#include <Eigen/Core>
+
 #include <memory>
 #include <string>
 
@@ -27,6 +29,12 @@ struct WindowControl {
 class Exchange {
  public:
   virtual ~Exchange() = default;
+  // Implicit schemes: the structure's latest output [displacements; velocities] (its own units,
+  // interleaved x, y per node), and replacing it (the accelerated iterate) before it is sent on.
+  virtual Eigen::VectorXd structure_output() const { return {}; }
+  virtual void set_structure_output(const Eigen::VectorXd&) {}
+  // The iteration just finished had this displacement residual (coupling log).
+  virtual void record_iteration(unsigned iteration, double residual) {}
   // Wait for `side`'s output of the window (iteration) whose input it was sent last.
   virtual void receive(Side side) = 0;
   // Send `side` its next input, computed from the other side's latest output (mapped and
@@ -61,7 +69,36 @@ class ExplicitParallel final : public CouplingScheme {
   WindowReport run_window(unsigned window, bool last, Exchange& x) override;
 };
 
-// Throws std::invalid_argument for schemes not implemented yet (implicit: the FSI issue).
-std::unique_ptr<CouplingScheme> make_scheme(SchemeKind kind);
+// Implicit serial (preCICE's serial-implicit), per window k, iterations i = 0, 1, ...:
+//   fluid(x^i) -> forces -> structure -> x̃^i = H(x^i)   (x: structure displacements, velocities)
+//   r = ‖d̃ − d‖/‖d̃‖ on the displacements; r < tol or i + 1 = max: accept x̃, next window
+//   else x^{i+1} = acceleration(x^i, x̃^i) and both solvers restore their checkpoint of window k.
+// The first input of a window carries Checkpoint::Write, a repeat Checkpoint::Read.
+struct ImplicitOptions {
+  double tolerance = 1e-3;
+  unsigned max_iterations = 30;
+  std::string acceleration = "iqn-ils";
+  double relaxation = 0.5;
+  int reused_windows = 8, max_columns = 100;
+  std::string filter = "QR2";
+  double filter_limit = 1e-2;
+};
+
+class ImplicitSerial final : public CouplingScheme {
+ public:
+  explicit ImplicitSerial(ImplicitOptions o);
+  ~ImplicitSerial() override;
+  SchemeKind kind() const override { return SchemeKind::ImplicitSerial; }
+  void start(Exchange& x) override;
+  WindowReport run_window(unsigned window, bool last, Exchange& x) override;
+
+ private:
+  ImplicitOptions opt_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Throws std::invalid_argument for schemes not implemented (implicit-parallel).
+std::unique_ptr<CouplingScheme> make_scheme(SchemeKind kind, const ImplicitOptions& implicit = {});
 
 }  // namespace fsi::coupler

@@ -198,6 +198,15 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
     s.data["windows"] = windows_done;
     s.write(out, name, "failed", msg, since(t_launch));
   };
+  // A blow-up during explicit coupling is the coupling diverging, not the flow solver failing.
+  auto diverged_hint = [&]() -> std::string {
+    if (!participant || windows_done == 0) return "";
+    const auto k = participant->scheme();
+    if (k != SchemeKind::ExplicitSerial && k != SchemeKind::ExplicitParallel) return "";
+    return " [after " + std::to_string(windows_done) + " coupled windows of explicit coupling: the coupled solution "
+           "diverged (added-mass instability: the structure is light against the fluid it moves); use [coupling] "
+           "scheme = \"implicit-serial\" with an acceleration]";
+  };
   try {
     participant = std::make_unique<fsi::Participant>(name, endpoint);
     fsi::Participant& p = *participant;
@@ -404,14 +413,16 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
     finish_failed(e.what());
     return fsi::exit_code_coupling_failure;
   } catch (const NumericalFailure& e) {
-    std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", e.what());
-    if (participant) participant->abort(std::string("fsi-fluid: numerical failure: ") + e.what());
-    finish_failed(e.what());
+    const std::string msg = e.what() + diverged_hint();
+    std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", msg.c_str());
+    if (participant) participant->abort("fsi-fluid: numerical failure: " + msg);
+    finish_failed(msg);
     return 3;
   } catch (const ibm::NumericalError& e) {
-    std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", e.what());
-    if (participant) participant->abort(std::string("fsi-fluid: numerical failure: ") + e.what());
-    finish_failed(e.what());
+    const std::string msg = e.what() + diverged_hint();
+    std::fprintf(stderr, "fsi-fluid: numerical failure: %s\n", msg.c_str());
+    if (participant) participant->abort("fsi-fluid: numerical failure: " + msg);
+    finish_failed(msg);
     return 3;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fsi-fluid: error: %s\n", e.what());

@@ -35,6 +35,8 @@ struct CouplingOptions {
   double max_displacement_m = 0;  // divergence guard: 0 = the body's largest extent
   long check_every = 1;           // windows between the finiteness / stretch checks
   double fictitious_mass_kg_m3 = 0;  // rho_a of the fictitious-mass stabilisation (Baek & Karniadakis 2012)
+  double fictitious_damping_kg_m3_s = 0;  // c_a: damps velocity changes, -c_a (v - v_k) (Baek & Karniadakis 2012)
+  double filter_length_m = 0;    // SurfaceFilter length (the fluid's h); 0: none
   bool window_mean_velocity = true;  // write (u_{k+1} - u_k)/dt_window: filters sub-window vibrations
 };
 
@@ -48,6 +50,8 @@ CouplingOptions read_options(const scene::Table& s) {
     o.max_displacement_m = c->number_or("max_displacement_m", 0.0, scene::Range::non_negative());
     o.check_every = c->integer_or("check_every", 1, scene::Range::at_least(1));
     o.fictitious_mass_kg_m3 = c->number_or("fictitious_mass_kg_m3", 0.0, scene::Range::non_negative());
+    o.fictitious_damping_kg_m3_s = c->number_or("fictitious_damping_kg_m3_s", 0.0, scene::Range::non_negative());
+    o.filter_length_m = c->number_or("filter_length_m", 0.0, scene::Range::non_negative());
     o.window_mean_velocity =
         c->string_or("velocity", "window_mean", {"window_mean", "instantaneous"}) == "window_mean";
     c->finish();
@@ -100,7 +104,11 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
     //   (rho_s + rho_a) u_tt = f_int + b - c_d u_t + rho_a (v_k - v_{k-1}) / dt_window,
     // which leaves every equilibrium and slow motion unchanged and damps the window-to-window
     // added-mass oscillation of explicit coupling.
+    // Fictitious damping likewise: the damping carries c_d + c_a and c_a v_k (the velocity at the
+    // window's start) is added back, so the term is -c_d u_t - c_a (u_t - v_k): changes of the
+    // velocity within a window are damped, a steady motion is not.
     cfg.pd.density_kg_m3 += opt.fictitious_mass_kg_m3;
+    cfg.pd.damping_kg_m3_s += opt.fictitious_damping_kg_m3_s;
     model = std::make_unique<PdModel>(cfg.pd);
     apply_setup(*model, cfg);
     for (const auto& b : cfg.boundaries) {
@@ -148,7 +156,9 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
     watch_nodes.push_back(m.nearest_node(w.point_m[0], w.point_m[1]));
     for (const char* c : {"_ux_m", "_uy_m"}) cols.push_back(w.name + c);
   }
-  for (const char* c : {"load_x_N", "load_y_N", "kinetic_energy_J", "max_displacement_m"}) cols.push_back(c);
+  for (const char* c : {"load_x_N", "load_y_N", "kinetic_energy_J", "max_displacement_m", "max_displacement_at_x_m",
+                        "max_displacement_at_y_m"})
+    cols.push_back(c);
 
   std::unique_ptr<fsi::Participant> participant;
   auto& sd = summary.data;
@@ -209,12 +219,14 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
     m.displacement(iface, ux_start, uy_start);
     std::vector<fsi::Vec2> wu(n), wv(n), b_in(n);
     InterfaceLoad load(iface, opt.hold);
+    const SurfaceFilter filter(m, iface, opt.filter_length_m);
+    std::vector<double> b_raw(2 * n), b_f(2 * n), uv_raw(2 * n), uv_f(2 * n);
     const int nn = m.num_nodes();
     std::vector<int> all_nodes(nn);
     for (int k = 0; k < nn; ++k) all_nodes[k] = k;
     std::vector<double> v_prev_x(nn, 0.0), v_prev_y(nn, 0.0), v_now_x(nn), v_now_y(nn), bg_x(nn, 0.0), bg_y(nn, 0.0);
-    const double rho_a = opt.fictitious_mass_kg_m3;
-    if (rho_a > 0) load.set_background(bg_x, bg_y);
+    const double rho_a = opt.fictitious_mass_kg_m3, c_a = opt.fictitious_damping_kg_m3_s;
+    if (rho_a > 0 || c_a > 0) load.set_background(bg_x, bg_y);
     PdState checkpoint;
     std::vector<double> load_checkpoint;
     write_frame();
@@ -226,7 +238,11 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
       if (p.requires_writing_checkpoint()) checkpoint = m.save_state();
       if (step_in_window == 0) {
         const auto b = p.read(fsi::fields::body_force_density);  // N/m^3, converted and mapped by the coupler
-        load.set_window_load({reinterpret_cast<const double*>(b.data()), 2 * b.size()});
+        if (b.size() != n)
+          throw CouplingError("read " + std::to_string(b.size()) + " body forces for " + std::to_string(n) + " interface nodes");
+        std::copy_n(reinterpret_cast<const double*>(b.data()), 2 * n, b_raw.begin());
+        filter.spread_loads(m, iface, b_raw, b_f);
+        load.set_window_load(b_f);
       }
       const double dt = std::min(dt_s, p.max_time_step());
       const auto t0 = Clock::now();
@@ -244,7 +260,12 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
         } else {
           m.velocity(iface, vx, vy);
         }
-        for (std::size_t k = 0; k < n; ++k) wu[k] = {ux[k], uy[k]}, wv[k] = {vx[k], vy[k]};
+        for (std::size_t k = 0; k < n; ++k) uv_raw[2 * k] = ux[k], uv_raw[2 * k + 1] = uy[k];
+        filter.smooth(uv_raw, uv_f);
+        for (std::size_t k = 0; k < n; ++k) wu[k] = {uv_f[2 * k], uv_f[2 * k + 1]};
+        for (std::size_t k = 0; k < n; ++k) uv_raw[2 * k] = vx[k], uv_raw[2 * k + 1] = vy[k];
+        filter.smooth(uv_raw, uv_f);
+        for (std::size_t k = 0; k < n; ++k) wv[k] = {uv_f[2 * k], uv_f[2 * k + 1]};
         p.write(fsi::fields::displacements, wu);
         p.write(fsi::fields::velocities, wv);
       }
@@ -261,11 +282,11 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
       const auto t1 = Clock::now();
       const auto F = load.total_force_N(m);
       load.accept_window();
-      if (rho_a > 0) {  // the fictitious-mass load of the next window: rho_a (v_k - v_{k-1}) / dt_window
+      if (rho_a > 0 || c_a > 0) {  // the next window's fictitious loads: rho_a (v_k - v_{k-1}) / dt_window + c_a v_k
         m.velocity(all_nodes, v_now_x, v_now_y);
         for (int k = 0; k < nn; ++k) {
-          bg_x[k] = rho_a * (v_now_x[k] - v_prev_x[k]) / window_s;
-          bg_y[k] = rho_a * (v_now_y[k] - v_prev_y[k]) / window_s;
+          bg_x[k] = rho_a * (v_now_x[k] - v_prev_x[k]) / window_s + c_a * v_now_x[k];
+          bg_y[k] = rho_a * (v_now_y[k] - v_prev_y[k]) / window_s + c_a * v_now_y[k];
         }
         std::swap(v_prev_x, v_now_x), std::swap(v_prev_y, v_now_y);
         load.set_background(bg_x, bg_y);
@@ -274,7 +295,9 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
       iterations_total += iteration + 1;
       iterations_max = std::max(iterations_max, iteration + 1);
       double umax = 0;
-      for (std::size_t k = 0; k < n; ++k) umax = std::max(umax, std::hypot(ux[k], uy[k]));
+      std::size_t kmax = 0;
+      for (std::size_t k = 0; k < n; ++k)
+        if (const double u = std::hypot(ux[k], uy[k]); u > umax) umax = u, kmax = k;
       if (windows_done % opt.check_every == 0 || !std::isfinite(umax)) m.check_finite(cfg.max_stretch);
       if (umax > max_disp)
         throw NumericalFailure("the coupled solution diverged in window " + std::to_string(window) + " (t = " +
@@ -291,6 +314,8 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
       row[c++] = F[1];
       row[c++] = m.kinetic_energy_J();
       row[c++] = umax;
+      row[c++] = m.ref_x(iface[kmax]);
+      row[c++] = m.ref_y(iface[kmax]);
       csv.row(row);
       if (!watch_nodes.empty()) {
         tip_t.push_back(m.time_s());
@@ -330,7 +355,8 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
   sd["spacing_m"] = m.dx_m();
   sd["dt_s"] = dt_s;
   sd["dt_stable_s"] = m.stable_dt();
-  sd["damping_kg_m3_s"] = cfg.pd.damping_kg_m3_s;
+  sd["damping_kg_m3_s"] = cfg.pd.damping_kg_m3_s - opt.fictitious_damping_kg_m3_s;
+  sd["fictitious_damping_kg_m3_s"] = opt.fictitious_damping_kg_m3_s;
   sd["fictitious_mass_kg_m3"] = opt.fictitious_mass_kg_m3;
   sd["density_kg_m3"] = cfg.pd.density_kg_m3 - opt.fictitious_mass_kg_m3;
   sd["load_hold"] = opt.hold == LoadHold::linear ? "linear" : "constant";
@@ -346,8 +372,9 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
                   {"ns_per_bond_step", m.steps() > 0 ? 1e9 * compute_s / (double(m.steps()) * double(m.num_bonds())) : 0.0}};
   auto& h = summary.headline();
   h = nlohmann::json::object();
-  h["coupling_iterations_mean"] = windows_done > 0 ? double(iterations_total) / double(windows_done) : 0.0;
-  h["coupling_iterations_max"] = iterations_max;
+  // iterations per window as this participant saw them (the coupler's headline has the same figures)
+  sd["coupling_iterations_mean"] = windows_done > 0 ? double(iterations_total) / double(windows_done) : 0.0;
+  sd["coupling_iterations_max"] = iterations_max;
   h["max_damage"] = [&] {
     const auto d = m.damage();
     return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());

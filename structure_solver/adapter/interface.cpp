@@ -151,6 +151,64 @@ std::array<double, 2> InterfaceLoad::total_force_N(const PdModel& model) const {
   return f;
 }
 
+SurfaceFilter::SurfaceFilter(const PdModel& model, std::span<const int> nodes, double length_m) {
+  if (!(length_m > 0) || nodes.empty()) return;
+  const std::size_t n = nodes.size();
+  const double brk = 1.5 * std::sqrt(2.0) * model.dx_m();
+  std::vector<double> s(n, 0.0);
+  std::vector<int> chain(n, 0);
+  for (std::size_t k = 1; k < n; ++k) {
+    const double d = std::hypot(model.ref_x(nodes[k]) - model.ref_x(nodes[k - 1]), model.ref_y(nodes[k]) - model.ref_y(nodes[k - 1]));
+    chain[k] = chain[k - 1] + (d > brk);
+    s[k] = d > brk ? 0.0 : s[k - 1] + d;
+  }
+  offsets_.push_back(0);
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0;
+    const std::size_t start = cols_.size();
+    for (std::size_t j = i; j-- > 0 && chain[j] == chain[i] && s[i] - s[j] < length_m;) cols_.push_back(int(j));
+    for (std::size_t j = i; j < n && chain[j] == chain[i] && s[j] - s[i] < length_m; ++j) cols_.push_back(int(j));
+    for (std::size_t c = start; c < cols_.size(); ++c) {
+      const double w = 1.0 - std::abs(s[std::size_t(cols_[c])] - s[i]) / length_m;  // hat weight
+      w_.push_back(w);
+      sum += w;
+    }
+    for (std::size_t c = start; c < cols_.size(); ++c) w_[c] /= sum;
+    offsets_.push_back(int(cols_.size()));
+  }
+}
+
+void SurfaceFilter::smooth(std::span<const double> in, std::span<double> out) const {
+  if (identity()) {
+    std::copy(in.begin(), in.end(), out.begin());
+    return;
+  }
+  const std::size_t n = offsets_.size() - 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    double x = 0, y = 0;
+    for (int c = offsets_[i]; c < offsets_[i + 1]; ++c) x += w_[c] * in[2 * cols_[c]], y += w_[c] * in[2 * cols_[c] + 1];
+    out[2 * i] = x, out[2 * i + 1] = y;
+  }
+}
+
+void SurfaceFilter::spread_loads(const PdModel& model, std::span<const int> nodes, std::span<const double> b_in,
+                                 std::span<double> b_out) const {
+  if (identity()) {
+    std::copy(b_in.begin(), b_in.end(), b_out.begin());
+    return;
+  }
+  const std::size_t n = offsets_.size() - 1;
+  std::fill(b_out.begin(), b_out.end(), 0.0);
+  for (std::size_t i = 0; i < n; ++i) {  // F~_j = sum_i W_ij F_i with F_i = b_i dV_i
+    const double fx = b_in[2 * i] * model.node_volume_m3(nodes[i]), fy = b_in[2 * i + 1] * model.node_volume_m3(nodes[i]);
+    for (int c = offsets_[i]; c < offsets_[i + 1]; ++c) b_out[2 * cols_[c]] += w_[c] * fx, b_out[2 * cols_[c] + 1] += w_[c] * fy;
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    const double inv = 1.0 / model.node_volume_m3(nodes[j]);
+    b_out[2 * j] *= inv, b_out[2 * j + 1] *= inv;
+  }
+}
+
 SeriesStats series_stats(std::span<const double> t, std::span<const double> x, double t_from) {
   SeriesStats s;
   if (t.empty() || t.size() != x.size()) return s;

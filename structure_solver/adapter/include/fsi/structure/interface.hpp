@@ -52,6 +52,27 @@ class InterfaceLoad {
   bool have_prev_ = false;
 };
 
+// A low-pass filter along the ordered interface at the fluid's resolution (docs/fsi.md §3): the
+// fluid grid (spacing h) resolves no surface deformation shorter than h, nor can its markers
+// apply a load sharper than their footprint. Row-normalised hat weights over arc length,
+//   W_ij = w(|s_i - s_j| / L) / sum_j w(.),  w(r) = max(0, 1 - r),
+// within each chain (consecutive interface nodes farther apart than 1.5 sqrt(2) dx start a new one):
+//   motion written to the coupler   u~ = W u          (a constant field is kept exactly)
+//   loads received from the coupler F~ = W^T F, F = b dV (the total force is kept exactly).
+// L = 0: the identity.
+class SurfaceFilter {
+ public:
+  SurfaceFilter(const PdModel& model, std::span<const int> ordered_nodes, double length_m);
+  bool identity() const { return offsets_.empty(); }
+  void smooth(std::span<const double> in_xy, std::span<double> out_xy) const;          // W u
+  void spread_loads(const PdModel& model, std::span<const int> nodes, std::span<const double> b_in,
+                    std::span<double> b_out) const;                                      // b~ = W^T (b dV) / dV
+
+ private:
+  std::vector<int> offsets_, cols_;  // CSR rows of W
+  std::vector<double> w_;
+};
+
 struct SeriesStats {
   double final = 0, mean = 0, amplitude = 0, frequency_hz = 0, min = 0, max = 0;
 };
