@@ -5,3 +5,6 @@ if(TARGET fsi_mapping)
   fsi_add_gtest(test_fsi_conversion SOURCES test_fsi_conversion.cpp
                 LIBS fsi::coupler_core fsi_mapping fsi::fluid_interface fsi::structure_interface)
 endif()
+fsi_add_gtest(test_fsi_flap SOURCES test_fsi_flap.cpp LIBS nlohmann_json::nlohmann_json LABELS integration)
+target_compile_definitions(test_fsi_flap PRIVATE FSI_BIN_DIR="${CMAKE_BINARY_DIR}/bin" FSI_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(test_fsi_flap fsi-launch fsi-coupler fsi-fluid fsi-structure)

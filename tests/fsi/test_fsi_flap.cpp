@@ -1,0 +1,148 @@
+// A short coupled flap over loopback with real processes (fsi-launch, fsi-coupler, fsi-fluid,
+// fsi-structure): configs/flap_coarse_test.toml, 200 implicit-serial windows on coarse grids.
+// Checks the tip deflection against the value docs/flap-study.md records for this resolution,
+// the conservation of the exchanged force in every window (the total force leaving the fluid,
+// converted by hand, against the total load the structure applies), and that no process is left.
+// The explicit variant must diverge, be detected and stop with exit code 3 and a clear message.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+const std::string bin = FSI_BIN_DIR, src = FSI_SOURCE_DIR;
+
+struct Table {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  std::size_t col(const std::string& name) const {
+    for (std::size_t c = 0; c < header.size(); ++c)
+      if (header[c] == name) return c;
+    ADD_FAILURE() << "no column " << name;
+    return 0;
+  }
+};
+
+Table read_csv(const fs::path& p) {
+  Table t;
+  std::ifstream f(p);
+  std::string line;
+  if (!std::getline(f, line)) return t;
+  std::stringstream h(line);
+  for (std::string c; std::getline(h, c, ',');) t.header.push_back(c);
+  while (std::getline(f, line)) {
+    std::stringstream r(line);
+    std::vector<double> row;
+    for (std::string c; std::getline(r, c, ',');) row.push_back(std::stod(c));
+    if (row.size() == t.header.size()) t.rows.push_back(row);
+  }
+  return t;
+}
+
+std::vector<std::string> processes_mentioning(const std::string& needle) {
+  std::vector<std::string> found;
+  for (auto& e : fs::directory_iterator("/proc")) {
+    const std::string pid = e.path().filename();
+    if (pid.find_first_not_of("0123456789") != std::string::npos || pid == std::to_string(::getpid())) continue;
+    std::ifstream f(e.path() / "cmdline");
+    std::string cmd((std::istreambuf_iterator<char>(f)), {});
+    for (auto& c : cmd)
+      if (c == '\0') c = ' ';
+    if (cmd.find(needle) != std::string::npos && cmd.find("ctest") == std::string::npos) found.push_back(pid + ": " + cmd);
+  }
+  return found;
+}
+
+struct LaunchResult {
+  int code = -1;
+  std::string log;
+  json summary;
+  fs::path out;
+};
+
+LaunchResult launch(const std::string& scene, const std::string& tag) {
+  LaunchResult r;
+  r.out = fs::temp_directory_path() / ("fsi-flap-" + tag + "-" + std::to_string(::getpid()));
+  fs::remove_all(r.out);
+  const fs::path log = r.out.string() + ".log";
+  const std::string cmd = bin + "/fsi-launch " + src + "/configs/" + scene + " --out " + r.out.string() + " --bin-dir " + bin +
+                          " --timeout 150 > " + log.string() + " 2>&1";
+  const int st = std::system(cmd.c_str());
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  std::ifstream l(log);
+  r.log.assign(std::istreambuf_iterator<char>(l), {});
+  std::ifstream s(r.out / "summary.json");
+  if (s) r.summary = json::parse(s);
+  return r;
+}
+
+bool no_process_left(const fs::path& out) {
+  for (int i = 0; i < 50; ++i) {  // the launcher reaps its children; allow the kernel a moment
+    if (processes_mentioning(out.string()).empty()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  for (auto& p : processes_mentioning(out.string())) ADD_FAILURE() << "left running: " << p;
+  return false;
+}
+
+}  // namespace
+
+TEST(CoupledFlap, ImplicitCoarseFlapDeflectsConservesTheForceAndLeavesNoProcess) {
+  const LaunchResult r = launch("flap_coarse_test.toml", "implicit");
+  ASSERT_EQ(r.code, 0) << r.log;
+  ASSERT_EQ(r.summary.value("status", ""), "ok") << r.summary.dump(2);
+  EXPECT_EQ(r.summary["windows_done"], 200);
+
+  // deflection of point A at t = 0.3 s against docs/flap-study.md (coarse test resolution):
+  // 2.638e-3 m, from `fsi-launch configs/flap_coarse_test.toml` at this session's last commit
+  const double tip = r.summary["tip"]["final"];
+  EXPECT_NEAR(tip, 2.638e-3, 0.02 * 2.638e-3);
+  EXPECT_GE(double(r.summary["coupling_iterations_mean"]), 1.0);
+  EXPECT_LT(double(r.summary["coupling_iterations_mean"]), 10.0);
+
+  // the exchanged force, every window: F_structure = -rho_f U0^2 L0 * depth * sum_l F_l dV_l
+  const Table fl = read_csv(r.out / "fluid_interface.csv"), st = read_csv(r.out / "structure_watch.csv");
+  ASSERT_EQ(fl.rows.size(), 200u);
+  ASSERT_EQ(st.rows.size(), 200u);
+  const double scale = 1000.0 * 2e-2 * 2e-2 * 1e-2 * 1.0;  // N per nondimensional force, 1 m deep
+  double fmax = 0;
+  for (auto& row : fl.rows) fmax = std::max(fmax, std::hypot(row[fl.col("force_on_fluid_x_nd")], row[fl.col("force_on_fluid_y_nd")]));
+  // the CSV files carry 10 significant digits: agreement to 1e-9 of the largest force is round-off
+  const double tol = 1e-9 * scale * fmax;
+  for (std::size_t k = 0; k < 200; ++k) {
+    ASSERT_EQ(fl.rows[k][fl.col("window")], st.rows[k][st.col("window")]);
+    EXPECT_NEAR(st.rows[k][st.col("load_x_N")], -scale * fl.rows[k][fl.col("force_on_fluid_x_nd")], tol) << k;
+    EXPECT_NEAR(st.rows[k][st.col("load_y_N")], -scale * fl.rows[k][fl.col("force_on_fluid_y_nd")], tol) << k;
+  }
+  EXPECT_GT(fmax, 1.0);  // the flap is loaded (nondimensional force ~ the drag)
+  EXPECT_TRUE(no_process_left(r.out));
+  if (!::testing::Test::HasFailure()) fs::remove_all(r.out);
+}
+
+TEST(CoupledFlap, ExplicitDivergenceIsDetectedAndStoppedWithoutNaN) {
+  const LaunchResult r = launch("flap_coarse_test_explicit.toml", "explicit");
+  EXPECT_EQ(r.code, 3) << r.log;  // numerical failure (conventions.md)
+  EXPECT_EQ(r.summary.value("status", ""), "failed");
+  const std::string err = r.summary.value("error", "");
+  EXPECT_NE(err.find("diverged"), std::string::npos) << err;
+  EXPECT_NE(err.find("implicit-serial"), std::string::npos) << err;
+  for (const char* csv : {"fluid_interface.csv", "structure_watch.csv"}) {
+    const Table t = read_csv(r.out / csv);
+    EXPECT_GT(t.rows.size(), 3u) << csv;
+    for (auto& row : t.rows)
+      for (double v : row) EXPECT_TRUE(std::isfinite(v)) << csv;
+  }
+  EXPECT_TRUE(no_process_left(r.out));
+  if (!::testing::Test::HasFailure()) fs::remove_all(r.out);
+}
