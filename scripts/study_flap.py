@@ -26,7 +26,9 @@ CASES = [  # name, re, c_d, full config
     ("c1e5", 125.0, 1.0e5, "flap_re125_c1e5.toml"),
     ("c1e6", 125.0, 1.0e6, "flap_re125_c1e6.toml"),
     ("re500", 500.0, 1.0e5, "flap_re500_c1e5.toml"),
+    ("c0", 125.0, 0.0, "flap_re125_c0.toml"),  # no artificial damping (implicit coupling only)
 ]
+DEFAULT = "c1e4,c1e5,c1e6,re500"
 
 
 def sub(text, pattern, repl):
@@ -90,7 +92,8 @@ def main():
     ap.add_argument("--resolution", choices=["full", "coarse"], default="full")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "study_flap"))
     ap.add_argument("--windows", type=int, default=0, help="override the number of windows (tests)")
-    ap.add_argument("--only", default="")
+    ap.add_argument("--only", default=DEFAULT)
+    ap.add_argument("--tag", default="", help="suffix of the report files (docs/flap-study-<resolution><tag>.md)")
     ap.add_argument("--docs", default=os.path.join(ROOT, "docs"))
     a = ap.parse_args()
     a.out = os.path.join(a.out, a.resolution)
@@ -111,7 +114,7 @@ def write_report(results, a):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    tag = a.resolution
+    tag = a.resolution + a.tag
     by = {r["name"]: r for r in results}
     lines = [f"## Flap study, {tag} resolution\n",
              f"Command: `scripts/study_flap.sh --resolution {tag}` (runs in {a.out}).\n",
