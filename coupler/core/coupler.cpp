@@ -66,7 +66,7 @@ Coupler::Coupler(CouplerConfig cfg, std::string out_dir) : cfg_(std::move(cfg)),
   if (!out_dir_.empty()) {
     std::filesystem::create_directories(out_dir_);
     csv_.open(out_dir_ + "/coupling.csv");
-    csv_ << "window,time_s,iterations,max_force_N,max_displacement_m,wait_s,exchange_s,residual\n";
+    csv_ << "window,time_s,iterations,max_force_N,max_displacement_m,wait_s,exchange_s\n";
   }
 }
 
@@ -532,10 +532,11 @@ void Coupler::log_window(unsigned k, const WindowReport& r) {
   iterations_total_ += r.iterations;
   iterations_max_ = std::max(iterations_max_, r.iterations);
   if (!r.converged) ++unconverged_windows_;
+  max_accepted_residual_ = std::max(max_accepted_residual_, last_residual_);
   if (csv_) {
     csv_.precision(12);
     csv_ << k << "," << double(k + 1) * window_s_ << "," << r.iterations << "," << max_force_N_ << "," << max_disp_m_ << ","
-         << win_wait_s_ << "," << win_exchange_s_ << "," << last_residual_ << "\n";
+         << win_wait_s_ << "," << win_exchange_s_ << "\n";
   }
   win_wait_s_ = win_exchange_s_ = 0;
 }
@@ -638,7 +639,10 @@ nlohmann::json Coupler::summary() const {
                    {"coupling_iterations_max", iterations_max_},
                    {"unconverged_windows", unconverged_windows_}};
   if (cfg_.scheme == SchemeKind::ImplicitSerial || cfg_.scheme == SchemeKind::ImplicitParallel)
-    j["implicit"] = {{"tolerance", cfg_.tolerance}, {"max_iterations", cfg_.max_iterations}, {"acceleration", cfg_.acceleration}};
+    j["implicit"] = {{"tolerance", cfg_.tolerance},
+                     {"max_iterations", cfg_.max_iterations},
+                     {"acceleration", cfg_.acceleration},
+                     {"max_accepted_residual", max_accepted_residual_}};
   return j;
 }
 

@@ -106,7 +106,7 @@ class Coupler final : private Exchange {
   // per-window statistics
   double win_wait_s_ = 0, win_exchange_s_ = 0, max_force_N_ = 0, max_disp_m_ = 0;
   double total_wait_s_ = 0, total_exchange_s_ = 0;
-  double last_residual_ = 0;
+  double last_residual_ = 0, max_accepted_residual_ = 0;
   unsigned long iterations_total_ = 0;
   unsigned iterations_max_ = 0, unconverged_windows_ = 0;
   std::uint64_t bytes_in_ = 0, bytes_out_ = 0;
