@@ -25,7 +25,14 @@ int main(int argc, char** argv) {
     const auto root = scene.root();
     const auto fluid = root.sub("fluid");
     auto setup = fl::read_fluid_scene(fluid);
-    run = std::make_unique<fl::FluidRun>(std::move(setup), name);
+    try {
+      run = std::make_unique<fl::FluidRun>(std::move(setup), name);
+    } catch (const std::exception& e) {
+      // the time step refused against the stability limit: name the scene line (issue 8)
+      const auto time = fluid.sub_opt("time");
+      if (time && time->has("dt") && std::string(e.what()).rfind("fluid.time.dt", 0) == 0) time->fail("dt", e.what());
+      throw;
+    }
     run->set_forcing(fl::ibm::make_from_scene(fluid, run->solver().grid()));
     if (check) return 0;  // [fluid] is valid; [coupling] belongs to the coupler
     if (!endpoint.empty() || root.has("coupling"))

@@ -97,6 +97,47 @@ const char* body_name(wire::Body b) {
   return (n && *n) ? n : "unknown";
 }
 
+// The FlatBuffers 2.0.8 verifier checks a vector's length field for 4-byte alignment only, so a
+// hostile buffer can place a [Vec2] or [double] at an address that is not 8-byte aligned;
+// reading doubles from it is undefined behaviour (found by tests/fuzz/fuzz_decode). Refuse it.
+namespace {
+template <class V>
+bool misaligned(const V* v) {
+  return v && reinterpret_cast<std::uintptr_t>(v->Data()) % alignof(double) != 0;
+}
+template <class F>
+const char* misaligned_fields(const flatbuffers::Vector<flatbuffers::Offset<F>>* fields) {
+  if (fields)
+    for (const auto* f : *fields)
+      if (f && misaligned(f->values())) return "fields[].values";
+  return nullptr;
+}
+const char* misaligned_vector(const wire::Message& m) {
+  switch (m.body_type()) {
+    case wire::Body::Hello: {
+      const auto* b = m.body_as_Hello();
+      return misaligned(b->points()) ? "points" : misaligned(b->volumes()) ? "volumes" : nullptr;
+    }
+    case wire::Body::Welcome: {
+      const auto* b = m.body_as_Welcome();
+      return misaligned(b->peer_points()) ? "peer_points" : misaligned(b->peer_volumes()) ? "peer_volumes" : nullptr;
+    }
+    case wire::Body::MeshUpdate: {
+      const auto* b = m.body_as_MeshUpdate();
+      return misaligned(b->points()) ? "points" : misaligned(b->volumes()) ? "volumes" : nullptr;
+    }
+    case wire::Body::WindowData: {
+      const auto* b = m.body_as_WindowData();
+      if (misaligned(b->peer_points())) return "peer_points";
+      if (misaligned(b->peer_volumes())) return "peer_volumes";
+      return misaligned_fields(b->fields());
+    }
+    case wire::Body::WindowDone: return misaligned_fields(m.body_as_WindowDone()->fields());
+    default: return nullptr;
+  }
+}
+}  // namespace
+
 const wire::Message& decode(std::span<const std::byte> bytes, std::size_t max_bytes, std::string_view from) {
   auto fail = [&](const std::string& what) -> void {
     throw ProtocolError("refused a message from '" + std::string(from) + "': " + what);
@@ -125,6 +166,9 @@ const wire::Message& decode(std::span<const std::byte> bytes, std::size_t max_by
   if (!m->sender()) fail("no sender name in the envelope");
   if (m->body_type() == wire::Body::NONE || !m->body()) fail("empty body");
   if (m->seq() == 0) fail("sequence number 0 (sequence numbers start at 1)");
+  if (const char* what = misaligned_vector(*m))
+    fail(std::string("garbage: the vector '") + what + "' of " + body_name(m->body_type()) +
+         " is not 8-byte aligned (no FlatBuffers builder writes that)");
   return *m;
 }
 

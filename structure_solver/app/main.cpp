@@ -2,6 +2,8 @@
 // [structure] table through StructureRun. Exit codes per docs/conventions.md.
 #include <CLI/CLI.hpp>
 
+#include <unistd.h>
+
 #include <chrono>
 #include <iostream>
 
@@ -39,8 +41,35 @@ int main(int argc, char** argv) {
       return fail(2, "coupled runs (--endpoint) are served by the FSI adapter, not yet part of fsi-structure");
     auto cfg = fsi::structure::read_run_config(root.sub("structure"),
                                                std::filesystem::path(scene_path).parent_path());
-    if (check) return 0;
-    run = std::make_unique<fsi::structure::StructureRun>(std::move(cfg), out_dir, name);
+    // --check builds the model too (into a scratch directory), so that a time step beyond the
+    // stability bound is refused before anything runs; its scene line is named (issue 8)
+    const std::string run_dir = check ? (std::filesystem::temp_directory_path() / ("fsi-structure-check-" + std::to_string(::getpid()))).string() : out_dir;
+    try {
+      run = std::make_unique<fsi::structure::StructureRun>(std::move(cfg), run_dir, name);
+    } catch (const fsi::structure::TimeStepRefused& e) {
+      if (check) std::filesystem::remove_all(run_dir);
+      const auto s = root.sub("structure");
+      const auto time = s.sub_opt("time");
+      if (time && time->has("dt_s")) time->fail("dt_s", e.what());
+      throw;
+    } catch (const std::invalid_argument& e) {
+      if (check) std::filesystem::remove_all(run_dir);
+      // "structure.load[i]: ..." / "structure.boundary[i]: ...": name that table's line
+      const std::string msg = e.what();
+      for (const char* kind : {"load", "boundary"}) {
+        const std::string prefix = std::string("structure.") + kind + "[";
+        if (msg.rfind(prefix, 0) != 0) continue;
+        const auto tables = root.sub("structure").tables(kind);
+        const std::size_t i = std::stoul(msg.substr(prefix.size()));
+        if (i < tables.size()) tables[i].fail("min_m", msg.substr(msg.find(':') + 2));
+      }
+      throw;
+    }
+    if (check) {
+      run.reset();
+      std::filesystem::remove_all(run_dir);
+      return 0;
+    }
   } catch (const fsi::scene::SceneError& e) {
     return fail(2, e.what());
   } catch (const fsi::structure::TimeStepRefused& e) {

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# libFuzzer harnesses for the wire protocol (clang; the main build uses g++).
+#
+#   scripts/fuzz.sh build                 compile build/fuzz/{fuzz_decode,fuzz_coupler,make_seeds}
+#   scripts/fuzz.sh decode  [RUNS]        decoder + receiver reads, RUNS executions (default 1000000)
+#   scripts/fuzz.sh coupler [SECONDS]     a real Coupler per input over tcp loopback (default 120 s)
+#
+# Each run starts from the seeds (valid messages of every type) plus the kept corpus
+# tests/fuzz/corpus/<target>/, and merges the inputs that add coverage back into that corpus
+# (-merge=1), which tests/fuzz/test_fuzz_corpus replays in the normal build. A crash leaves
+# build/fuzz/crash-* and makes the script fail; copy it into the corpus once fixed.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+out=$root/build/fuzz
+cxx=${CXX_FUZZ:-clang++}
+mkdir -p "$out/gen/fsi/wire"
+
+build() {
+  flatc --cpp --scoped-enums -o "$out/gen/fsi/wire" "$root/protocol/schema/fsi.fbs"
+  local inc=(-I"$out/gen" -I"$root/protocol" -I"$root/coupler" -I"$root/tests/fuzz" -isystem /usr/include/eigen3)
+  local flags=(-std=c++20 -O1 -g -fno-omit-frame-pointer -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1)
+  local san=(-fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined)
+  local codec=("$root/protocol/schema/codec.cpp")
+  local coupler=("$root/protocol/transport/transport.cpp" "$root/protocol/scene/scene.cpp" "$root"/coupler/core/*.cpp)
+  echo "fuzz.sh: building with $cxx into $out"
+  $cxx "${flags[@]}" "${san[@]}" "${inc[@]}" "$root/tests/fuzz/fuzz_decode.cpp" "${codec[@]}" -o "$out/fuzz_decode" &
+  $cxx "${flags[@]}" "${san[@]}" "${inc[@]}" "$root/tests/fuzz/fuzz_coupler.cpp" "${codec[@]}" "${coupler[@]}" \
+    -lzmq -ltomlplusplus -o "$out/fuzz_coupler" &
+  wait
+  $cxx "${flags[@]}" "${inc[@]}" "$root/tests/fuzz/make_seeds.cpp" "${codec[@]}" -o "$out/make_seeds"
+  "$out/make_seeds" "$out/seeds"
+}
+
+run() {  # target, libFuzzer limit flags...
+  local t=$1
+  shift
+  [[ -x $out/fuzz_$t ]] || build
+  local work=$out/work/$t keep=$root/tests/fuzz/corpus/$t
+  mkdir -p "$work" "$keep"
+  cd "$out"
+  echo "fuzz.sh: fuzz_$t $*"
+  "$out/fuzz_$t" -max_len=4096 -timeout=10 -rss_limit_mb=4096 -print_final_stats=1 "$@" \
+    "$work" "$out/seeds/$t" "$keep" 2>&1 | tee "$out/$t.log" | grep -E "^#[0-9]+ +(INITED|DONE|pulse)|stat::|ERROR|SUMMARY|Done" || true
+  if compgen -G "$out/crash-*" > /dev/null || compgen -G "$out/leak-*" > /dev/null; then
+    echo "fuzz.sh: FAILED, inputs left in $out (crash-*/leak-*)"; exit 1
+  fi
+  grep -q "ERROR" "$out/$t.log" && { echo "fuzz.sh: FAILED (see $out/$t.log)"; exit 1; }
+  # keep the inputs that add coverage (minimised set) as the regression corpus
+  "$out/fuzz_$t" -merge=1 -max_len=4096 "$keep" "$work" > "$out/$t.merge.log" 2>&1
+  echo "fuzz.sh: corpus $keep now has $(ls "$keep" | wc -l) files"
+}
+
+case ${1:-} in
+  build) build ;;
+  decode) run decode -runs="${2:-1000000}" ;;
+  coupler) run coupler -max_total_time="${2:-120}" ;;
+  *) sed -n 2,12p "$0"; exit 2 ;;
+esac

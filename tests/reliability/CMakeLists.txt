@@ -1,0 +1,20 @@
+# Reliability (issue 8): fault injection, watchdog, scene validation against the real
+# executables, and the soak test (short in the default suite; 10^5 windows under label `slow`,
+# also scripts/soak.sh).
+set(_rel_deps fsi-launch fsi-coupler fsi-dummy)
+foreach(t fsi-fluid fsi-structure fsi-beam)
+  if(TARGET ${t})
+    list(APPEND _rel_deps ${t})
+  endif()
+endforeach()
+function(fsi_reliability_test name)
+  cmake_parse_arguments(A "" "" "SOURCES;LABELS;DEFS" ${ARGN})
+  fsi_add_gtest(${name} SOURCES ${A_SOURCES} LIBS nlohmann_json::nlohmann_json LABELS ${A_LABELS})
+  target_compile_definitions(${name} PRIVATE FSI_BIN_DIR="${CMAKE_BINARY_DIR}/bin" FSI_SOURCE_DIR="${CMAKE_SOURCE_DIR}" ${A_DEFS})
+  add_dependencies(${name} ${_rel_deps})
+endfunction()
+
+fsi_reliability_test(test_soak SOURCES test_soak.cpp LABELS integration DEFS FSI_SOAK_WINDOWS=1000)
+fsi_reliability_test(test_soak_long SOURCES test_soak.cpp LABELS slow DEFS FSI_SOAK_WINDOWS=100000)
+fsi_reliability_test(test_scene_validation SOURCES test_scene_validation.cpp LABELS integration)
+fsi_reliability_test(test_watchdog SOURCES test_watchdog.cpp LABELS integration)
