@@ -7,4 +7,4 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${FSI_BUILD_DIR:-$root/build}
 cmake --build "$build" -j2 --target test_soak_long > /dev/null
-FSI_SOAK_WINDOWS=${1:-100000} "$build/tests/reliability/test_soak_long" --gtest_brief=0 | grep -E "soak:|OK|FAILED|Failure|error" 
+FSI_SOAK_WINDOWS=${1:-100000} "$build/bin/test_soak_long" | grep -E "soak:|OK|FAILED|Failure|error" 

@@ -19,6 +19,15 @@ CouplerConfig read_config(const scene::Table& t) {
   c.endpoint = t.string_or("endpoint", c.endpoint);
   if (c.endpoint.rfind("tcp://", 0) != 0 && c.endpoint.rfind("ipc://", 0) != 0)
     t.fail("endpoint", "'" + c.endpoint + "' is not a ZeroMQ endpoint; accepted: tcp://HOST:PORT, tcp://HOST:*, ipc://PATH");
+  if (c.endpoint.rfind("tcp://", 0) == 0) {
+    // Loopback only (issue 8): anyone who can reach a non-loopback port could join the run, and
+    // CURVE authentication is not implemented yet.
+    const std::string rest = c.endpoint.substr(6);
+    const std::string host = rest.substr(0, rest.rfind(':'));
+    if (host != "127.0.0.1" && host != "localhost" && host != "[::1]")
+      t.fail("endpoint", "'" + c.endpoint + "' is not a loopback address; a non-loopback endpoint needs CURVE authentication, " +
+                             "which this build does not provide; accepted: tcp://127.0.0.1:PORT, tcp://127.0.0.1:*, ipc://PATH");
+  }
   c.fluid = t.string_or("fluid", c.fluid);
   c.structure = t.string_or("structure", c.structure);
   if (c.fluid == c.structure) t.fail("structure", "the fluid and the structure participant need different names");

@@ -46,6 +46,10 @@ const BadScene cases[] = {
     {"beam_E_zero", "beam_flap_bodyforce", "youngs_modulus_Pa = 7340.0", "youngs_modulus_Pa = 0.0",
      "structure.material.youngs_modulus_Pa", true},
     {"coupling_timeout_negative", "", "window_timeout_s = 5", "window_timeout_s = -1", "coupling.window_timeout_s", true},
+    // security: the coupler binds loopback only (no CURVE yet)
+    {"coupling_endpoint_any_interface", "", "windows = 10", "windows = 10\nendpoint = \"tcp://0.0.0.0:5555\"", "coupling.endpoint",
+     true},
+    {"coupling_endpoint_remote_host", "", "windows = 10", "windows = 10\nendpoint = \"tcp://10.1.2.3:*\"", "coupling.endpoint", true},
     // time step beyond stability
     {"structure_dt_unstable", "pd_bar", "dt_s = 1.94598e-7", "dt_s = 1.0e-5", "structure.time.dt_s", true},
     {"fluid_cfl_above_1", "cylinder_re40", "cfl = 0.8", "cfl = 1.5", "fluid.time.cfl", true},
