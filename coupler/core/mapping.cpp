@@ -25,7 +25,10 @@ std::vector<std::size_t> nearest_indices(std::span<const Vec2> cloud, std::span<
   double h = std::sqrt(wx * wy / n);
   if (!(h > 0) || !std::isfinite(h)) h = std::max(wx, wy) / n;
   if (!(h > 0)) h = 1.0;
-  const long nx = std::clamp(long(wx / h) + 1, 1L, 1L << 20), ny = std::clamp(long(wy / h) + 1, 1L, 1L << 20);
+  // clamp before the conversion: a degenerate mesh (a line of points, a huge spread) gives
+  // wx / h ~ 1e150, and converting that to long is undefined (found by tests/fuzz/fuzz_coupler)
+  const double max_cells = double(1L << 20);
+  const long nx = long(std::min(wx / h, max_cells)) + 1, ny = long(std::min(wy / h, max_cells)) + 1;
   const double hx = wx / double(nx) * (1 + 1e-12) + 1e-300, hy = wy / double(ny) * (1 + 1e-12) + 1e-300;
   auto cell = [&](double v, double lo, double hh, long nn) { return std::clamp(long((v - lo) / hh), 0L, nn - 1); };
   std::vector<std::size_t> start(std::size_t(nx * ny) + 1, 0), order(cloud.size());

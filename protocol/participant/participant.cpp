@@ -340,7 +340,10 @@ void Participant::complete_window() {
     return;
   }
   window_ = done_window + 1;
-  window_start_ = window_start_ + done_length;
+  // exactly k times the window (summing the steps drifted by ~k ulp: after 5e4 windows the
+  // soak test's analytic dummies saw 1e-12 relative error in the structure's clock)
+  window_start_ = double(window_) * window_length_;
+  (void)done_length;
   time_in_window_ = 0.0;
   take_input(std::move(f), *m);
 }

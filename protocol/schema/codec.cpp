@@ -103,7 +103,8 @@ const char* body_name(wire::Body b) {
 namespace {
 template <class V>
 bool misaligned(const V* v) {
-  return v && reinterpret_cast<std::uintptr_t>(v->Data()) % alignof(double) != 0;
+  // an empty vector is never read (and builders do not align it)
+  return v && v->size() > 0 && reinterpret_cast<std::uintptr_t>(v->Data()) % alignof(double) != 0;
 }
 template <class F>
 const char* misaligned_fields(const flatbuffers::Vector<flatbuffers::Offset<F>>* fields) {
