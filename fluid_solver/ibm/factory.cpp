@@ -94,6 +94,7 @@ RigidBody read_body(const scene::Table& t, const Grid& grid, int index) {
   } catch (const std::invalid_argument& e) {
     t.fail("shape", e.what());
   }
+  t.finish();  // typos first: a misspelt `center` would otherwise read as a body at (0, 0)
   // Refused before the run (issue 8): a body too thin for the grid, or markers outside the domain
   // (the forcing would stop at the first step with "marker left the domain").
   const double thinnest = b.shape == ShapeKind::circle ? 2 * b.radius : b.shape == ShapeKind::rectangle ? std::min(b.width, b.height) : 0;
@@ -107,12 +108,13 @@ RigidBody read_body(const scene::Table& t, const Grid& grid, int index) {
     const double x = b.x0[0] + c * b.local.x[l] - sn * b.local.y[l], y = b.x0[1] + sn * b.local.x[l] + c * b.local.y[l];
     const double tol = 1e-9 * std::max(grid.lx, grid.ly);
     if (!(x >= -tol && x <= grid.lx + tol && y >= -tol && y <= grid.ly + tol))
-      t.fail(t.has("center") ? "center" : (b.shape == ShapeKind::markers ? "points" : "vertices"),
+      t.fail(b.shape == ShapeKind::circle || b.shape == ShapeKind::rectangle || t.has("center")
+                 ? "center"
+                 : (b.shape == ShapeKind::markers ? "points" : "vertices"),
              "body '" + b.name + "' lies (partly) outside the domain: marker " + std::to_string(l) + " at (" + std::to_string(x) + ", " +
                  std::to_string(y) + "); accepted: every marker inside [0, " + std::to_string(grid.lx) + "] x [0, " +
                  std::to_string(grid.ly) + "]");
   }
-  t.finish();
   return b;
 }
 }  // namespace

@@ -127,9 +127,14 @@ TEST(SceneValidationFiles, EveryShippedSceneIsAccepted) {
     TempDir d;
     // each owner's --check on the unmodified scene (nothing runs)
     const std::string s = slurp(e.path());
-    for (auto [table, exe] : {std::pair{"[fluid]", "fsi-fluid"}, {"[coupling]", "fsi-coupler"}, {"[dummies]", "fsi-dummy"}}) {
+    for (auto [table, exe] : {std::pair{"[fluid]", "fsi-fluid"}, {"[coupling]", "fsi-coupler"}, {"[dummies]", "fsi-dummy"},
+                              {"[structure]", "fsi-structure"}}) {
       if (s.find(table) == std::string::npos) continue;
       if (std::string(exe) == "fsi-fluid" && s.find("[dummies]") != std::string::npos) continue;
+      // fsi-structure serves the standalone peridynamics scenes (the beam and the Python plate have their own)
+      if (std::string(exe) == "fsi-structure" && (s.find("[coupling]") != std::string::npos || s.find("solver = \"beam\"") != std::string::npos ||
+                                                  s.find("solver = \"python-plate\"") != std::string::npos))
+        continue;
       const std::string cmd = bin + "/" + exe + " --check --scene " + e.path().string() + " --name fluid > /dev/null 2>&1";
       EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
     }
