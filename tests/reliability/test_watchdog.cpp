@@ -191,3 +191,44 @@ TEST(Watchdog, FluidOutputStaysValidAfterSigkill) {
     if (e.path().extension() == ".csv") expect_complete_csv(e.path());
   expect_no_orphans(d.path);
 }
+
+// Numerical faults: a step forced beyond the stability limit must be detected, reported with the
+// step and the place, exit 3, and leave the output written so far valid.
+TEST(NumericalFault, FluidBlowUpStopsWithStepAndPlace) {
+  if (!fs::exists(bin + "/fsi-fluid")) GTEST_SKIP() << "fsi-fluid not built";
+  TempDir d;
+  std::string s = slurp(fs::path(source) / "configs/lid_driven_cavity.toml");
+  s.replace(s.find("nx = 128, ny = 128"), 18, "nx = 32, ny = 32");
+  s.replace(s.find("cfl = 0.8"), 9, "dt = 0.2\nforce_dt = true");
+  s.replace(s.find("interval = 5.0"), 14, "interval = 0.2");
+  s.replace(s.find("monitor_every = 10"), 18, "monitor_every = 1");
+  Launch l(d, s);
+  auto r = l.finish(60);
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_EQ(r.summary["culprit"], "fluid");
+  const std::string e = r.summary["error"].get<std::string>();
+  EXPECT_NE(e.find("step"), std::string::npos) << e;
+  std::cout << "fluid: " << e << std::endl;
+  if (fs::exists(l.out / "fluid.pvd")) expect_closed_pvd(l.out / "fluid.pvd");
+  for (auto& f : fs::directory_iterator(l.out))
+    if (f.path().extension() == ".csv") expect_complete_csv(f.path());
+  expect_no_orphans(d.path);
+}
+
+TEST(NumericalFault, StructureExplodingStretchStopsWithStepAndPlace) {
+  if (!fs::exists(bin + "/fsi-structure")) GTEST_SKIP() << "fsi-structure not built";
+  TempDir d;
+  std::string s = slurp(fs::path(source) / "configs/pd_bar.toml");
+  s.replace(s.find("dt_s = 1.94598e-7"), 17, "dt_s = 1.0e-6\nforce_dt = true");
+  Launch l(d, s);
+  auto r = l.finish(120);
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_EQ(r.summary["culprit"], "structure");
+  const std::string e = r.summary["error"].get<std::string>();
+  EXPECT_NE(e.find("step"), std::string::npos) << e;
+  std::cout << "structure: " << e << std::endl;
+  if (fs::exists(l.out / "structure.pvd")) expect_closed_pvd(l.out / "structure.pvd");
+  for (auto& f : fs::directory_iterator(l.out))
+    if (f.path().extension() == ".csv") expect_complete_csv(f.path());
+  expect_no_orphans(d.path);
+}
