@@ -278,8 +278,9 @@ void Coupler::handshake() {
     const std::string name = h->name() ? h->name()->str() : "";
     PeerState* p = name == fluid_.name ? &fluid_ : name == structure_.name ? &structure_ : nullptr;
     if (!p || p->hello) strangers_.push_back(id);
-    if (!p)
-      failure(name, "unknown participant '" + name + "': the scene's [coupling] expects '" + fluid_.name + "' (fluid) and '" +
+    if (!p)  // a Hello without a name is blamed on the name its connection claims (found by fuzz_coupler)
+      failure(name.empty() ? (claimed.empty() ? std::string("(unnamed connection)") : claimed) : name,
+              "unknown participant '" + name + "': the scene's [coupling] expects '" + fluid_.name + "' (fluid) and '" +
                         structure_.name + "' (structure)");
     if (p->hello)
       failure(name, "a second participant called '" + name + "' said Hello (two processes started with the same --name?)");

@@ -27,7 +27,8 @@ std::vector<std::size_t> nearest_indices(std::span<const Vec2> cloud, std::span<
   if (!(h > 0)) h = 1.0;
   // clamp before the conversion: a degenerate mesh (a line of points, a huge spread) gives
   // wx / h ~ 1e150, and converting that to long is undefined (found by tests/fuzz/fuzz_coupler)
-  const double max_cells = double(1L << 20);
+  // (and at most ~2 buckets per point along an axis: a line of points gets n buckets, not 2^20)
+  const double max_cells = std::min(double(1L << 20), 2.0 * n + 1);
   const long nx = long(std::min(wx / h, max_cells)) + 1, ny = long(std::min(wy / h, max_cells)) + 1;
   const double hx = wx / double(nx) * (1 + 1e-12) + 1e-300, hy = wy / double(ny) * (1 + 1e-12) + 1e-300;
   auto cell = [&](double v, double lo, double hh, long nn) { return std::clamp(long((v - lo) / hh), 0L, nn - 1); };
