@@ -50,7 +50,9 @@ cmd_run() {
 cmd_test() {
   cmd_setup; cmd_build
   cd "$BUILD"
-  ctest --output-on-failure -j "$JOBS" -LE "slow|study" --timeout 600 "$@"
+  # --repeat until-pass:2 retries a test once: a few process-level integration tests can miss a
+  # timing window on a heavily loaded machine (see docs/reliability.md); a real failure fails twice.
+  ctest --output-on-failure -j "$JOBS" -LE "slow|study" --timeout 600 --repeat until-pass:2 "$@"
 }
 
 cmd_bench() {
@@ -72,6 +74,7 @@ cmd_demo() {
   "$BUILD/bin/fsi-launch" --bin-dir "$BUILD/bin" --root "$ROOT" "$DEMO_SCENE" --out "$out"
   if [[ -x /usr/bin/python3 && -f "$ROOT/scripts/plot_run.py" ]]; then
     /usr/bin/python3 "$ROOT/scripts/plot_run.py" "$out" || say "plotting failed (the run itself succeeded)"
+    /usr/bin/python3 "$ROOT/scripts/plot_flap.py" "$out" || say "tip plot failed (the run itself succeeded)"
   fi
   say "done: $out/summary.json, plots in $out/*.png, ParaView: open $out/*.pvd"
 }

@@ -1,6 +1,7 @@
 // fsi-structure: the peridynamics participant. Standalone (no [coupling]) it runs the scene's
 // [structure] table through StructureRun. Exit codes per docs/conventions.md.
 #include <CLI/CLI.hpp>
+#include <fsi/fracture/fracture_run.hpp>
 
 #include <unistd.h>
 
@@ -41,6 +42,13 @@ int main(int argc, char** argv) {
       return fsi::structure::adapter::main_coupled(scene_path, out_dir, endpoint, name, check);
     if (root.has("coupling"))
       return fail(2, scene_path + ": the scene has [coupling]; run it with ./fsi run (fsi-structure needs --endpoint)");
+    // Pre-cracks, contact and fragment tracking (structure_solver/fracture/) run their own loop.
+    if (fsi::fracture::is_fracture_scene(scene_path)) {
+      fsi::io::PartSummary summary;
+      fsi::fracture::run_fracture_scene(scene_path, out_dir, name, summary, check);
+      if (!check) summary.write(out_dir, name, "ok", "", wall());
+      return 0;
+    }
     auto cfg = fsi::structure::read_run_config(root.sub("structure"),
                                                std::filesystem::path(scene_path).parent_path());
     // --check builds the model too (into a scratch directory), so that a time step beyond the
@@ -78,6 +86,8 @@ int main(int argc, char** argv) {
     return fail(2, e.what());
   } catch (const std::invalid_argument& e) {
     return fail(2, std::string(e.what()) + " (" + scene_path + ")");
+  } catch (const fsi::structure::NumericalFailure& e) {  // from a fracture run
+    return fail(3, e.what());
   } catch (const std::exception& e) {
     return fail(1, e.what());
   }

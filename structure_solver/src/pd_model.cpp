@@ -322,7 +322,7 @@ void PdModel::force_kernel() {
 
 template <bool Fracture, bool Corrected>
 void PdModel::force_kernel_impl() {
-  const int nx = lat_.nx, ny = lat_.ny;
+  // (storage: site g = iy·nx + ix; an offset (a, b) pairs g with g + a + b·nx)
   const int nthreads = int(thread_fx_.size()) + 1;
   const double* ux = ux_.data();
   const double* uy = uy_.data();
@@ -333,54 +333,49 @@ void PdModel::force_kernel_impl() {
     double* fy = tid == 0 ? fy_.data() : thread_fy_[tid - 1].data();
     std::fill(fx, fx + ns_, 0.0);
     std::fill(fy, fy + ns_, 0.0);
+    // Each offset's bonds are swept over the whole flattened lattice (not row by row), so a thin
+    // body (the flap: 20 nodes across) still gets long vector loops. Pairs that wrap around a row
+    // end, or touch an absent site, have intact_ = 0 and contribute nothing.
     for (std::size_t k = 0; k < off_.size(); ++k) {
       const Offset o = off_[k];
-      std::uint8_t* mu = intact_[k].data();
-      const float* gk = Corrected ? corr_[k].data() : nullptr;
-      const int rows = ny - o.b;
-      const int r0 = int(long(rows) * tid / nt), r1 = int(long(rows) * (tid + 1) / nt);
-      const int lo = std::max(0, -o.a), hi = std::min(nx, nx - o.a);
-      for (int iy = r0; iy < r1; ++iy) {
-        const int base = iy * nx;
-        double* fxi = fx + base;
-        double* fyi = fy + base;
-        const double* uxi = ux + base;
-        const double* uyi = uy + base;
-        const double* uxj = ux + base + o.shift;
-        const double* uyj = uy + base + o.shift;
-        std::uint8_t* m = mu + base;
-        const float* G = Corrected ? gk + base : nullptr;
-        // Pass 1 (vectorised): bond forces, accumulated on i; kept in the j row afterwards.
-        double tx[4096], ty[4096];
-        for (int s0 = lo; s0 < hi; s0 += 4096) {
-          const int s1 = std::min(hi, s0 + 4096);
+      std::uint8_t* m = intact_[k].data();
+      const float* G = Corrected ? corr_[k].data() : nullptr;
+      const long g_lo = std::max(0L, -o.shift), g_hi = std::min(long(ns_), long(ns_) - o.shift);
+      const long span = std::max(0L, g_hi - g_lo);
+      const long a0 = g_lo + span * tid / nt, a1 = g_lo + span * (tid + 1) / nt;
+      const double* uxj = ux + o.shift;
+      const double* uyj = uy + o.shift;
+      double* fxj = fx + o.shift;
+      double* fyj = fy + o.shift;
+      // Pass 1 (vectorised): bond forces, accumulated on i; pass 2 subtracts them on j.
+      double tx[4096], ty[4096];
+      for (long s0 = a0; s0 < a1; s0 += 4096) {
+        const long s1 = std::min(a1, s0 + 4096);
 #pragma omp simd
-          for (int ix = s0; ix < s1; ++ix) {
-            const double ex = o.xi_x + uxj[ix] - uxi[ix];  // ξ + η
-            const double ey = o.xi_y + uyj[ix] - uyi[ix];
-            const double r2 = ex * ex + ey * ey;
-            double mu_b;
-            if constexpr (Fracture) {
-              const std::uint8_t keep = m[ix] & std::uint8_t(r2 <= o.crit_r2);
-              m[ix] = keep;
-              mu_b = keep;
-            } else {
-              mu_b = m[ix];
-            }
-            if constexpr (Corrected) mu_b *= double(G[ix]);
-            const double g = mu_b * (o.coef_A - o.coef_B / std::sqrt(r2));
-            tx[ix - s0] = g * ex;
-            ty[ix - s0] = g * ey;
-            fxi[ix] += g * ex;
-            fyi[ix] += g * ey;
+        for (long g = s0; g < s1; ++g) {
+          const double ex = o.xi_x + uxj[g] - ux[g];  // ξ + η
+          const double ey = o.xi_y + uyj[g] - uy[g];
+          const double r2 = ex * ex + ey * ey;
+          double mu_b;
+          if constexpr (Fracture) {
+            const std::uint8_t keep = m[g] & std::uint8_t(r2 <= o.crit_r2);
+            m[g] = keep;
+            mu_b = keep;
+          } else {
+            mu_b = m[g];
           }
-          double* fxj = fx + base + o.shift;
-          double* fyj = fy + base + o.shift;
+          if constexpr (Corrected) mu_b *= double(G[g]);
+          // r2 > 0 for every pair, masked ones included (|ξ_o + η| = 0 would need η = −ξ_o exactly).
+          const double f = mu_b * (o.coef_A - o.coef_B / std::sqrt(r2));
+          tx[g - s0] = f * ex;
+          ty[g - s0] = f * ey;
+          fx[g] += f * ex;
+          fy[g] += f * ey;
+        }
 #pragma omp simd
-          for (int ix = s0; ix < s1; ++ix) {
-            fxj[ix] -= tx[ix - s0];
-            fyj[ix] -= ty[ix - s0];
-          }
+        for (long g = s0; g < s1; ++g) {
+          fxj[g] -= tx[g - s0];
+          fyj[g] -= ty[g - s0];
         }
       }
     }

@@ -31,8 +31,17 @@ void write_frame(io::PvdSeries& pvd, const structure::PdModel& m, const Fragment
 }
 }  // namespace
 
+bool is_fracture_scene(const std::string& scene_path) {
+  const auto sc = scene::Scene::load(scene_path);
+  const auto* raw = sc.raw()["structure"].as_table();
+  if (!raw) return false;
+  for (const auto& k : scene_keys())
+    if (raw->contains(k)) return true;
+  return false;
+}
+
 FractureRunSummary run_fracture_scene(const std::string& scene_path, const std::filesystem::path& out,
-                                      const std::string& name, io::PartSummary& summary) {
+                                      const std::string& name, io::PartSummary& summary, bool check_only) {
   const auto sc = scene::Scene::load(scene_path);
   const auto structure = sc.root().sub("structure");
   // The [structure] table without the fracture keys, for read_run_config's finish().
@@ -48,6 +57,7 @@ FractureRunSummary run_fracture_scene(const std::string& scene_path, const std::
   structure::PdModel m(cfg.pd);
   structure::apply_setup(m, cfg);
   const FractureSetup setup = apply_scene(structure, m);
+  if (check_only) return {};  // --check: the scene is valid and the model builds
   const FractureScene& fs = setup.scene;
 
   // External loads per node (as apply_setup spread them), kept to add the contact force to.

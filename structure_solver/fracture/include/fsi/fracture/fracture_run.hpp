@@ -25,6 +25,9 @@ struct FractureRunSummary {
 // Runs the scene; writes everything under `out`; returns the headline numbers. Throws
 // scene::SceneError (bad scene), structure::NumericalFailure (diverged) or std::exception.
 FractureRunSummary run_fracture_scene(const std::string& scene_path, const std::filesystem::path& out,
-                                      const std::string& name, io::PartSummary& summary);
+                                      const std::string& name, io::PartSummary& summary, bool check_only = false);
+
+// True when the scene's [structure] table uses any fracture key (fsi-structure then runs it here).
+bool is_fracture_scene(const std::string& scene_path);
 
 }  // namespace fsi::fracture
