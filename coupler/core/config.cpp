@@ -90,7 +90,7 @@ CouplerConfig read_config(const scene::Table& t) {
   c.scheme = parse_scheme(scheme);
   c.endpoint = t.string_or("endpoint", c.endpoint);
   if (c.endpoint.rfind("tcp://", 0) != 0 && c.endpoint.rfind("ipc://", 0) != 0)
-    t.fail("endpoint", "'" + c.endpoint + "' is not a ZeroMQ endpoint; accepted: tcp://HOST:PORT, tcp://HOST:*, ipc://PATH");
+    t.fail("endpoint", "'" + c.endpoint + "' is not a ZeroMQ endpoint; accepted: tcp://HOST:PORT, tcp://HOST:*, ipc://PATH, ipc://@NAME, ipc://@* (a fresh local socket)");
   c.fluid = t.string_or("fluid", c.fluid);
   c.structure = t.string_or("structure", c.structure);
   if (c.fluid == c.structure) t.fail("structure", "the fluid and the structure participant need different names");

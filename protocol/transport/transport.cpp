@@ -2,9 +2,14 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cstring>
 #include <iostream>
+
+#include <pthread.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include "trace.hpp"
 
@@ -106,8 +111,20 @@ static bool receive_first(zmq::socket_t& s, zmq::message_t& m, std::chrono::mill
   }
 }
 
-Router::Router(zmq::context_t& ctx, const std::string& endpoint, const Options& opt)
+// "ipc://@*": a Linux abstract-namespace socket with a name unique to this process (libzmq's own
+// "ipc://*" creates a file relative to the working directory). No file is left behind, and the
+// name is chosen like a tcp "*" port: the bound endpoint is read back with last_endpoint.
+std::string concrete_endpoint(const std::string& endpoint) {
+  if (endpoint != "ipc://@*") return endpoint;
+  static std::atomic<unsigned> counter{0};
+  const auto now = std::chrono::steady_clock::now().time_since_epoch().count();
+  return "ipc://@fsi-coupler-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-" +
+         std::to_string(static_cast<unsigned long long>(now) % 1000000007ULL);
+}
+
+Router::Router(zmq::context_t& ctx, const std::string& endpoint_in, const Options& opt)
     : sock_(ctx, zmq::socket_type::router) {
+  const std::string endpoint = concrete_endpoint(endpoint_in);
   common_options(sock_, opt);
   sock_.set(zmq::sockopt::router_mandatory, 1);
   if (opt.curve_server) {
@@ -119,7 +136,7 @@ Router::Router(zmq::context_t& ctx, const std::string& endpoint, const Options& 
     sock_.bind(endpoint);
   } catch (const zmq::error_t& e) {
     throw TransportError("cannot bind the coupler on '" + endpoint + "': " + e.what() +
-                         " (use a free port, or tcp://127.0.0.1:* for any free port)");
+                         " (use a free port, tcp://127.0.0.1:* for any free port, or ipc://@* for a fresh local socket)");
   }
   endpoint_ = sock_.get(zmq::sockopt::last_endpoint);
 }
@@ -243,3 +260,29 @@ void Dealer::send(zmq::message_t&& msg) {
 }
 
 }  // namespace fsi::transport
+
+// ---- getpid without a system call ----------------------------------------------------------
+// libzmq 4.3.4 calls getpid() on every mailbox signal and wait to notice a fork (signaler.cpp),
+// and glibc ≥ 2.25 no longer caches the PID: about 15 real system calls per coupling iteration in
+// the coupler and 5–8 in each participant, 2.5–4 µs each on these paravirtualised VMs
+// (docs/fsi.md §5.3). Defining getpid here, in every binary that links the transport, makes the
+// shared libraries' calls resolve to this cached copy; a fork refreshes it in the child
+// (pthread_atfork), so libzmq's fork detection still works. glibc's own internal calls
+// (posix_spawn, system) use its private alias and are unaffected.
+namespace {
+std::atomic<pid_t> g_cached_pid{0};
+void refresh_cached_pid() noexcept { g_cached_pid.store(pid_t(::syscall(SYS_getpid)), std::memory_order_relaxed); }
+[[maybe_unused]] const int g_pid_cache_installed = [] {
+  refresh_cached_pid();
+  return ::pthread_atfork(nullptr, nullptr, refresh_cached_pid);
+}();
+}  // namespace
+
+extern "C" pid_t getpid() noexcept {
+  pid_t p = g_cached_pid.load(std::memory_order_relaxed);
+  if (p == 0) {  // called before this file's static initialisation
+    p = pid_t(::syscall(SYS_getpid));
+    g_cached_pid.store(p, std::memory_order_relaxed);
+  }
+  return p;
+}

@@ -82,6 +82,10 @@ struct WaitResult {
   bool disconnected = false;
 };
 
+// The endpoint to bind for a configured one: "ipc://@*" becomes a fresh abstract-namespace socket
+// name (unique per process and call); anything else is returned unchanged.
+std::string concrete_endpoint(const std::string& endpoint);
+
 class Router {
  public:
   Router(zmq::context_t& ctx, const std::string& endpoint, const Options& opt);
