@@ -11,11 +11,6 @@
 #include "checkpoint/checkpoint.hpp"
 #include "core/coupler.hpp"
 #include "scene/scene.hpp"
-#ifdef FSI_HAVE_MAPPING_LIB
-namespace fsi::coupler {
-void register_mappings(MappingRegistry&);
-}
-#endif
 
 namespace {
 // SIGTERM with checkpointing on: the first asks for a checkpoint stop at the next window
@@ -51,9 +46,6 @@ int main(int argc, char** argv) {
   app.add_option("--restart", restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
   CLI11_PARSE(app, argc, argv);
   fsi::transport::retain_freed_memory();  // no fresh pages for each window's messages (buffer_pool.hpp)
-#ifdef FSI_HAVE_MAPPING_LIB
-  fsi::coupler::register_mappings(fsi::coupler::MappingRegistry::instance());
-#endif
   fsi::coupler::CouplerConfig cfg;
   try {
     auto scene = fsi::scene::Scene::load(scene_path);

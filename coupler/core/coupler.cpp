@@ -658,8 +658,7 @@ void Coupler::send(Side side, const WindowControl& c) {
     auto v = proto::vec2s_uninitialized(b, n, bfd);
     if (other.has_output) {
       // seed §4: reaction force in N, conservative mapping to the nodes, b_i = F_i / dV_i
-      auto* fm = dynamic_cast<NearestNeighbourMapping*>(forces_map_.get());
-      if (fm && fm->is_identity()) {  // one pass straight into the outgoing buffer, checking the output
+      if (forces_map_->is_identity()) {  // one pass straight into the outgoing buffer, checking the output
         const auto r = units::reaction_body_force_density(other.units, structure_.depth_m, p.units, p.depth_m, other.out1,
                                                            p.volumes, bfd);
         require_sent_finite(other, p, other.out1, fields::marker_forces, r.output_finite);
@@ -682,8 +681,7 @@ void Coupler::send(Side side, const WindowControl& c) {
     std::span<Vec2> disp, vel;
     auto vd = proto::vec2s_uninitialized(b, n, disp);
     if (other.has_output) {
-      auto* mm = dynamic_cast<NearestNeighbourMapping*>(motion_map_.get());
-      const bool identity = mm && mm->is_identity();
+      const bool identity = motion_map_->is_identity();
       auto convert = [&](std::span<const Vec2> in, std::span<Vec2> out, bool velocity) {
         // own units -> SI, consistent mapping, SI -> fluid units (seed §4: dX_l = u_i / L0)
         const char* field = velocity ? fields::velocities : fields::displacements;

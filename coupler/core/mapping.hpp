@@ -6,8 +6,8 @@
 //                constant/rigid translation is reproduced exactly;
 //   conservative (forces): out = W^T in of the consistent map the other way, so the total
 //                force is preserved.
-// This file provides nearest-neighbour (exact identity when the meshes coincide); richer ones
-// (RBF, nearest-projection) come from coupler/mapping/ through the registry below.
+// The implementations are coupler/mapping/'s (fsi::mapping: nearest-neighbour, nearest-projection,
+// RBF), each behind this small seam through the registry below.
 #pragma once
 #include "schema/codec.hpp"
 
@@ -32,30 +32,14 @@ class Mapping {
   virtual void compute(std::span<const Vec2> from, std::span<const Vec2> to) = 0;
   // in has |from| values, out has |to| values.
   virtual void map(std::span<const Vec2> in, std::span<Vec2> out) const = 0;
+  // True when map() is an exact copy (nearest-neighbour between coinciding meshes): the coupler
+  // then converts units straight into the outgoing message, one pass per field.
+  virtual bool is_identity() const { return false; }
 };
 
-// Nearest neighbour. Consistent: each target takes its nearest source's value. Conservative:
-// each source adds its value to its nearest target. Coinciding meshes give the identity.
-class NearestNeighbourMapping final : public Mapping {
- public:
-  explicit NearestNeighbourMapping(Constraint c) : constraint_(c) {}
-  std::string name() const override;
-  void compute(std::span<const Vec2> from, std::span<const Vec2> to) override;
-  void map(std::span<const Vec2> in, std::span<Vec2> out) const override;
-  bool is_identity() const { return identity_; }
-
- private:
-  Constraint constraint_;
-  bool identity_ = false;
-  std::size_t n_from_ = 0, n_to_ = 0;
-  std::vector<std::size_t> index_;  // consistent: source of each target; conservative: target of each source
-};
-
-// For each query point the index of the nearest point of `cloud` (uniform bucket grid, O(n)).
-std::vector<std::size_t> nearest_indices(std::span<const Vec2> cloud, std::span<const Vec2> queries);
-
-// Mapping kinds by name ([coupling] mapping = "..."). coupler/mapping/ adds its own with add().
-// The coupler's mappings by name (coupler/styles: the registry mapping and acceleration share).
+// The coupler's mappings by name ([coupling] mapping = "..."; coupler/styles: the registry that
+// mapping and acceleration share): every fsi::mapping style, plus "nearest-neighbour" as the
+// British spelling of "nearest-neighbor". add() registers more.
 class MappingRegistry {
  public:
   using Factory = std::function<std::unique_ptr<Mapping>(Constraint)>;

@@ -83,9 +83,9 @@ TEST_P(ConversionChain, ForceLeavingTheFluidIsTheLoadTheStructureApplies) {
   units::reaction_forces_N(c.fluid, 1.0, f, F_markers);
   const std::string kind = GetParam();
   if (kind == "nearest-neighbour") {
-    fsi::coupler::NearestNeighbourMapping m(fsi::coupler::Constraint::Conservative);
-    m.compute(c.markers_m, c.nodes_m);
-    m.map(F_markers, F_nodes);
+    auto m = fsi::coupler::MappingRegistry::instance().make("nearest-neighbour", fsi::coupler::Constraint::Conservative);
+    m->compute(c.markers_m, c.nodes_m);
+    m->map(F_markers, F_nodes);
   } else {
     fsi::mapping::Options o;
     o.constraint = fsi::mapping::Constraint::conservative;
