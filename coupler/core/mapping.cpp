@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace fsi::coupler {
 namespace {
@@ -37,10 +38,14 @@ class LibraryMapping final : public Mapping {
     // nearest-neighbour between coinciding meshes maps each point to itself: an exact copy
     identity_ = nearest_ && coincide(from, to);
     n_ = from.size();
-    impl_->compute(flat(from), flat(to));
+    if (!identity_) impl_->compute(flat(from), flat(to));  // the identity needs no search
   }
   void map(std::span<const Vec2> in, std::span<Vec2> out) const override {
-    if (identity_ && in.size() == n_ && out.size() == n_) {  // other sizes: the library's error
+    if (identity_) {
+      if (in.size() != n_ || out.size() != n_)
+        throw std::invalid_argument("mapping '" + name() + "': map() got " + std::to_string(in.size()) + " -> " +
+                                    std::to_string(out.size()) + " values, computed for " + std::to_string(n_) +
+                                    " -> " + std::to_string(n_));
       std::copy(in.begin(), in.end(), out.begin());
       return;
     }

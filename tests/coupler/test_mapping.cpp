@@ -103,4 +103,8 @@ TEST(Mapping, WrongSizesAreRefused) {
   m->compute(p, q);
   std::vector<Vec2> in(9), out(12);
   EXPECT_THROW(m->map(in, out), std::invalid_argument);
+  auto id = nn(Constraint::Consistent);  // the identity checks the sizes too
+  id->compute(p, p);
+  std::vector<Vec2> in10(10), out9(9);
+  EXPECT_THROW(id->map(in10, out9), std::invalid_argument);
 }
