@@ -138,8 +138,8 @@ def write_report(results, a):
     by = {r["name"]: r for r in results}
     lines = [f"## Flap study, {tag} resolution\n",
              f"Command: `scripts/study_flap.sh --resolution {tag}` (runs in {a.out}).\n",
-             "| run | Re | c_d (N s m^-4) | exit | tip final (mm) | mean (mm) | amplitude (mm) | f (Hz) | max (mm) | iterations mean / max | comm_share | wall (s) |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| run | Re | c_d (N s m^-4) | exit | tip final (mm) | mean (mm) | amplitude (mm) | f (Hz) | max (mm) | jitter (µm rms) | iterations mean / max | comm_share | wall (s) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in results:
         s = r["summary"]
         tip = s.get("tip", {}) if isinstance(s.get("tip"), dict) else {}
@@ -147,9 +147,11 @@ def write_report(results, a):
             return f"{1e3 * tip[k]:.4f}" if k in tip else "—"
         it = f"{s.get('coupling_iterations_mean', float('nan')):.2f} / {s.get('coupling_iterations_max', '—')}"
         cs = s.get("comm_share")
+        jit = tip_jitter(r["out"]) if os.path.exists(os.path.join(r["out"], "structure_watch.csv")) else float("nan")
         lines.append(f"| {r['name']} | {r['re']:.0f} | {r['cd']:.0e} | {r['rc']} | {mm('final')} | {mm('mean')} | {mm('amplitude')} | "
-                     f"{tip.get('frequency_hz', 0):.2f} | {mm('max')} | {it} | {cs if cs is None else f'{cs:.3f}'} | {r['wall']:.0f} |")
-    lines.append("")
+                     f"{tip.get('frequency_hz', 0):.2f} | {mm('max')} | {1e6 * jit:.2f} | {it} | {cs if cs is None else f'{cs:.3f}'} | {r['wall']:.0f} |")
+    lines += ["", "jitter: rms of the tip's motion about its 0.5 s moving mean over the last half (the oscillation "
+              "without the slow creep).", ""]
     # quantified findings of the document
     def tipv(n, k):
         try:
@@ -193,8 +195,10 @@ def write_report(results, a):
                     mu = sum(sel) / len(sel)
                     return (sum((x - mu) ** 2 for x in sel) / len(sel)) ** 0.5
                 s5, s1 = tip_std(by["re500"]["out"]), tip_std(by["c1e5"]["out"])
+                j5, j1 = tip_jitter(by["re500"]["out"]), tip_jitter(by["c1e5"]["out"])
                 text += (f"; tip std {1e6 * s5:.1f} µm against {1e6 * s1:.1f} µm at Re = 125, an excess of "
-                         f"{1e6 * max(s5 ** 2 - s1 ** 2, 0) ** 0.5:.1f} µm rms (the wake sheds: docs/flap-study.md §2c)")
+                         f"{1e6 * max(s5 ** 2 - s1 ** 2, 0) ** 0.5:.1f} µm rms; jitter {1e6 * j5:.2f} against {1e6 * j1:.2f} µm rms "
+                         f"({'keeps oscillating' if j5 > 2 * j1 else 'no oscillation above the Re = 125 run'}, docs/flap-study.md §2c)")
             checks.append(text)
     lines += ["Quantified findings (document §6):", ""] + (checks or ["- (runs missing)"]) + [""]
     # figures
@@ -232,6 +236,29 @@ REFINEMENT_LEVELS = (  # name, run directory (relative to ROOT), fluid h (L0), P
     ("full", "out/study_flap/full/c1e5", 0.025, 5.0e-5, 100),
     ("fine", "out/refine/fine10", 0.0125, 2.5e-5, 200),  # the full 10 s run (out/refine/fine: the earlier one, stopped at 6.16 s)
 )
+
+
+def tip_jitter(out, width_s=0.5):
+    """rms of the tip's motion faster than a width_s moving mean over the last half of the run:
+    the oscillation, without the slow creep towards equilibrium (µm-level coupling noise shows
+    here too: docs/flap-study.md §1c)."""
+    t, u = watch_series(out)
+    if len(t) < 10:
+        return float("nan")
+    dt = (t[-1] - t[0]) / (len(t) - 1)
+    w = max(1, int(round(width_s / dt)))
+    pref = [0.0]
+    for x in u:
+        pref.append(pref[-1] + x)
+    res = []
+    for i in range(len(t)):
+        if t[i] < t[-1] / 2 or i - w // 2 < 0 or i + (w - w // 2) > len(u):
+            continue
+        lo, hi = i - w // 2, i + (w - w // 2)
+        res.append(u[i] - (pref[hi] - pref[lo]) / (hi - lo))
+    if not res:
+        return float("nan")
+    return (sum(x * x for x in res) / len(res)) ** 0.5
 
 
 def watch_series(out):

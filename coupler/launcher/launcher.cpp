@@ -128,6 +128,11 @@ void start(Child& c, const std::string& out_dir) {
       if (::sched_setaffinity(0, sizeof set, &set) != 0)
         std::fprintf(stderr, "cannot pin to the CPUs of [launch] cpus: %s\n", std::strerror(errno));
     }
+    if (c.spec.batch_scheduling) {  // [launch] scheduling = "batch" (inherited by the child's threads)
+      const sched_param none{};
+      if (::sched_setscheduler(0, SCHED_BATCH, &none) != 0)
+        std::fprintf(stderr, "cannot set [launch] scheduling = \"batch\": %s\n", std::strerror(errno));
+    }
     ::execv(argv[0], argv.data());
     std::fprintf(stderr, "cannot execute %s: %s\n", argv[0], std::strerror(errno));
     ::_exit(127);
@@ -290,7 +295,9 @@ Plan plan(const Options& o) {
     }
   // [launch] (docs/fsi.md §5.2): where the processes run. cpus = [0] pins every process (and its
   // threads) to those CPUs; threads = N gives each OMP_NUM_THREADS = N, unless the launcher's own
-  // environment sets OMP_NUM_THREADS (then that wins).
+  // environment sets OMP_NUM_THREADS (then that wins). scheduling = "batch" runs them under
+  // SCHED_BATCH: a process woken by a message does not preempt the one running, it runs when that
+  // one blocks, which on one CPU saves a context switch per hop (§5.3).
   if (t["launch"]) {
     auto& l = *t["launch"];
     const long ncpu = ::sysconf(_SC_NPROCESSORS_ONLN);
@@ -305,9 +312,11 @@ Plan plan(const Options& o) {
       }
     }
     const long threads = l.integer_or("threads", 0, scene::Range::between(0, 1024));
+    const bool batch = l.string_or("scheduling", "normal", {"normal", "batch"}) == "batch";
     l.finish();
     for (auto& ps : p.processes) {
       ps.cpus = cpus;
+      ps.batch_scheduling = batch;
       if (threads > 0 && !std::getenv("OMP_NUM_THREADS")) ps.env.emplace_back("OMP_NUM_THREADS", std::to_string(threads));
     }
   }

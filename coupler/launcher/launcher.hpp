@@ -16,6 +16,7 @@ struct ProcessSpec {
   bool coupled = false;           // gets --endpoint once the coupler published it
   std::vector<std::pair<std::string, std::string>> env;  // set in the child (CURVE key files)
   std::vector<int> cpus;          // [launch] cpus: the child is pinned to these CPUs (empty: not pinned)
+  bool batch_scheduling = false;  // [launch] scheduling = "batch": SCHED_BATCH (no wake-up preemption)
 };
 
 struct Plan {

@@ -2,6 +2,7 @@
 // The dummies check their inputs against analytic values themselves (to 1e-12) and report the
 // largest relative error in their summaries; faults are injected through [dummies.fault].
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <signal.h>
 
 #include <chrono>
@@ -222,10 +223,11 @@ TEST(Dummies, UnknownTopLevelTableIsRefused) {
 
 // [launch] cpus / threads: every process the launcher starts is pinned to the listed CPUs and
 // gets OMP_NUM_THREADS (read back from /proc while the run is going).
-TEST(Dummies, LaunchTablePinsEveryProcessAndSetsItsThreads) {
+TEST(Dummies, LaunchTablePinsEveryProcessSetsItsThreadsAndItsScheduling) {
   if (std::getenv("OMP_NUM_THREADS")) GTEST_SKIP() << "OMP_NUM_THREADS is set in the environment (it wins over [launch] threads)";
   TempDir d;
-  fsi::testing::Launch l(d, base_scene("explicit-serial", 100000, 30) + "\n[launch]\ncpus = [0]\nthreads = 3\n");
+  fsi::testing::Launch l(d, base_scene("explicit-serial", 100000, 30) +
+                                 "\n[launch]\ncpus = [0]\nthreads = 3\nscheduling = \"batch\"\n");
   pid_t pid = -1;
   for (int i = 0; i < 300 && pid < 0; ++i) {
     pid = fsi::testing::find_process(d.path.string(), "fsi-dummy", "structure");
@@ -236,9 +238,25 @@ TEST(Dummies, LaunchTablePinsEveryProcessAndSetsItsThreads) {
   std::ifstream st("/proc/" + std::to_string(pid) + "/status");
   for (std::string line; std::getline(st, line);)
     if (line.rfind("Cpus_allowed_list:", 0) == 0) allowed = line.substr(line.find_first_not_of(" \t", 18));
+  // every thread (main, ZeroMQ's I/O thread, once it exists) runs under SCHED_BATCH
+  auto count_tasks = [&] {
+    std::error_code ec;
+    auto it = std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task", ec);
+    return ec ? 0 : int(std::distance(it, std::filesystem::directory_iterator{}));
+  };
+  for (int i = 0; i < 300 && count_tasks() < 2; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  int threads = 0, batch = 0;
+  for (auto& e : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {
+    const int policy = ::sched_getscheduler(pid_t(std::stol(e.path().filename().string())));
+    if (policy < 0) continue;  // the thread ended meanwhile
+    ++threads;
+    batch += policy == SCHED_BATCH;
+  }
   ::kill(l.pid, SIGTERM);
   l.finish(20);
   EXPECT_EQ(allowed, "0");
   EXPECT_NE(env.find(std::string("OMP_NUM_THREADS=3") + '\0'), std::string::npos);
+  EXPECT_GE(threads, 2);
+  EXPECT_EQ(batch, threads);
   EXPECT_TRUE(fsi::testing::no_process_left(d.path.string()));
 }
