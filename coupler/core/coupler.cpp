@@ -659,8 +659,21 @@ void Coupler::send(Side side, const WindowControl& c) {
     if (other.has_output) {
       // seed §4: reaction force in N, conservative mapping to the nodes, b_i = F_i / dV_i
       if (forces_map_->is_identity()) {  // one pass straight into the outgoing buffer, checking the output
-        const auto r = units::reaction_body_force_density(other.units, structure_.depth_m, p.units, p.depth_m, other.out1,
-                                                           p.volumes, bfd);
+        auto pass = [&](std::size_t lo, std::size_t hi) {
+          return units::reaction_body_force_density(other.units, structure_.depth_m, p.units, p.depth_m,
+                                                    other.out1.subspan(lo, hi - lo), std::span<const double>(p.volumes).subspan(lo, hi - lo),
+                                                    bfd.subspan(lo, hi - lo));
+        };
+        units::PassResult r;
+        if (n >= PassPool::kMinPoints && passes_.parallel()) {  // two halves on two cores
+          units::PassResult r1, r2;
+          auto first = [&] { r1 = pass(0, n / 2); };
+          auto second = [&] { r2 = pass(n / 2, n); };
+          passes_.run2(second, first);
+          r = {std::max(r1.max_norm, r2.max_norm), r1.output_finite && r2.output_finite};
+        } else {
+          r = pass(0, n);
+        }
         require_sent_finite(other, p, other.out1, fields::marker_forces, r.output_finite);
         max_force_N_ = r.max_norm;
       } else {
@@ -701,9 +714,23 @@ void Coupler::send(Side side, const WindowControl& c) {
         velocity ? units::velocities_from_si(p.units, out, out) : units::displacements_from_si(p.units, out, out);
         require_sent_finite(other, p, in, field, units::all_finite(out));
       };
-      convert(other.out1, disp, false);
-      auto vv = proto::vec2s_uninitialized(b, n, vel);
-      convert(other.out2, vel, true);
+      flatbuffers::Offset<flatbuffers::Vector<const wire::Vec2*>> vv;
+      if (identity && n >= PassPool::kMinPoints && passes_.parallel() && b.GetSize() + n * sizeof(Vec2) + 64 <= bytes) {
+        // both passes at once on two cores (the builder has room for both vectors: no reallocation
+        // moves `disp` while it is being written)
+        vv = proto::vec2s_uninitialized(b, n, vel);
+        units::PassResult rd, rv;
+        auto displacements = [&] { rd = units::displacements_between(other.units, p.units, other.out1, disp); };
+        auto velocities = [&] { rv = units::velocities_between(other.units, p.units, other.out2, vel); };
+        passes_.run2(velocities, displacements);
+        require_sent_finite(other, p, other.out1, fields::displacements, rd.output_finite);
+        require_sent_finite(other, p, other.out2, fields::velocities, rv.output_finite);
+        max_disp_m_ = rd.max_norm;
+      } else {
+        convert(other.out1, disp, false);
+        vv = proto::vec2s_uninitialized(b, n, vel);
+        convert(other.out2, vel, true);
+      }
       auto n1 = b.CreateString(fields::displacements);
       fl[nfl++] = wire::CreateField(b, n1, vd);
       auto n2 = b.CreateString(fields::velocities);

@@ -4,6 +4,7 @@
 #pragma once
 #include "core/config.hpp"
 #include "core/mapping.hpp"
+#include "core/pass_pool.hpp"
 #include "core/scheme.hpp"
 #include "transport/buffer_pool.hpp"
 #include "transport/transport.hpp"
@@ -137,6 +138,7 @@ class Coupler final : private Exchange {
   double window_s_ = 0;
   unsigned windows_ = 0, windows_done_ = 0;
   std::vector<Vec2> scratch_a_, scratch_b_;
+  PassPool passes_;  // a second thread for conversion passes of >= PassPool::kMinPoints points
   std::shared_ptr<transport::BufferPool> pool_ = transport::BufferPool::create();  // outgoing window data
   std::size_t max_bytes_ = 0;
 

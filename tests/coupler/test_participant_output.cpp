@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "core/coupler.hpp"
+#include "core/pass_pool.hpp"
 #include "core/units.hpp"
 #include "participant/participant.hpp"
 
@@ -29,7 +30,8 @@ std::vector<Vec2> line(std::size_t n, double scale) {
 // window k, `fluid_window(p, k)` reads the fluid's input of window k and writes its forces.
 // With `coupler_error`, a failing run is expected: the coupler's error lands there.
 void run(unsigned windows, const std::function<void(Participant&, unsigned)>& structure_window,
-         const std::function<void(Participant&, unsigned)>& fluid_window, std::string* coupler_error = nullptr) {
+         const std::function<void(Participant&, unsigned)>& fluid_window, std::string* coupler_error = nullptr,
+         std::size_t n = kN) {
   coupler::CouplerConfig cfg;
   cfg.endpoint = "tcp://127.0.0.1:*";
   cfg.windows = windows;
@@ -50,7 +52,7 @@ void run(unsigned windows, const std::function<void(Participant&, unsigned)>& st
       s.set_role(Role::Structure);
       s.set_units(UnitSystem::si());
       s.set_time_step(dt_nd * L0 / U0);
-      s.set_mesh(line(kN, 1.0), std::vector<double>(kN, 2e-6));
+      s.set_mesh(line(n, 1.0), std::vector<double>(n, 2e-6));
       s.initialize();
       for (unsigned k = 0; s.coupling_ongoing(); ++k) {
         structure_window(s, k);
@@ -66,7 +68,7 @@ void run(unsigned windows, const std::function<void(Participant&, unsigned)>& st
     f.set_role(Role::Fluid);
     f.set_units(fluid_units);
     f.set_time_step(dt_nd);
-    f.set_mesh(line(kN, L0), std::vector<double>(kN, 1.0));
+    f.set_mesh(line(n, L0), std::vector<double>(n, 1.0));
     f.initialize();
     for (unsigned k = 0; f.coupling_ongoing(); ++k) {
       fluid_window(f, k);
@@ -80,9 +82,9 @@ void run(unsigned windows, const std::function<void(Participant&, unsigned)>& st
   ct.join();
 }
 
-std::vector<Vec2> filled(double a, double b) {
-  std::vector<Vec2> v(kN);
-  for (std::size_t i = 0; i < kN; ++i) v[i] = {a * double(i + 1), b};
+std::vector<Vec2> filled(double a, double b, std::size_t n = kN) {
+  std::vector<Vec2> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = {a * double(i + 1), b};
   return v;
 }
 
@@ -204,4 +206,47 @@ TEST(ParticipantOutput, ARefusedFirstWriteLeavesTheFieldUnwritten) {
   EXPECT_TRUE(refused);
   EXPECT_TRUE(local) << "the participant stops itself before sending";
   EXPECT_NE(error.find("fluid"), std::string::npos) << error;
+}
+
+// From coupler::PassPool::kMinPoints points on the coupler converts on two threads (halves of the
+// force pass, displacements and velocities side by side): the values are those of the unit
+// routines, bit for bit, in both directions.
+TEST(ParticipantOutput, LargeMeshesConvertedOnTwoThreadsMatchTheUnitRoutines) {
+  const std::size_t n = coupler::PassPool::kMinPoints + 3;
+  const auto u = filled(1e-7, -2e-5, n), v = filled(3e-6, 1e-3, n);
+  std::vector<Vec2> disp, vel, bfd;
+  run(
+      2,
+      [&](Participant& s, unsigned k) {
+        if (k == 1) {
+          auto b = s.read(fields::body_force_density);
+          bfd.assign(b.begin(), b.end());
+        }
+        s.write(fields::displacements, u);
+        s.write(fields::velocities, v);
+      },
+      [&](Participant& f, unsigned k) {
+        if (k == 1) {
+          auto d = f.read(fields::displacements), w = f.read(fields::velocities);
+          disp.assign(d.begin(), d.end()), vel.assign(w.begin(), w.end());
+        }
+        f.write(fields::marker_forces, filled(0.5, -0.25, n));
+      },
+      nullptr, n);
+  ASSERT_EQ(disp.size(), n);
+  ASSERT_EQ(vel.size(), n);
+  ASSERT_EQ(bfd.size(), n);
+  std::vector<Vec2> ed(n), ev(n), F(n), eb(n);
+  coupler::units::displacements_from_si(fluid_units, u, ed);
+  coupler::units::velocities_from_si(fluid_units, v, ev);
+  coupler::units::reaction_forces_N(fluid_units, 1.0, filled(0.5, -0.25, n), F);
+  coupler::units::body_force_density(UnitSystem::si(), 1.0, F, std::vector<double>(n, 2e-6), eb);
+  for (std::size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(disp[i].x, ed[i].x) << i;
+    ASSERT_EQ(disp[i].y, ed[i].y) << i;
+    ASSERT_EQ(vel[i].x, ev[i].x) << i;
+    ASSERT_EQ(vel[i].y, ev[i].y) << i;
+    ASSERT_EQ(bfd[i].x, eb[i].x) << i;
+    ASSERT_EQ(bfd[i].y, eb[i].y) << i;
+  }
 }
