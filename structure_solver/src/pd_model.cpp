@@ -360,10 +360,9 @@ void PdModel::force_kernel_impl() {
   const int nthreads = int(thread_fx_.size()) + 1;
   const double* ux = ux_.data();
   const double* uy = uy_.data();
-  long flags = 0;
-#pragma omp parallel num_threads(nthreads) if (nthreads > 1) reduction(+ : flags)
-  {
-    const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+  // One thread's share of every offset's bonds; returns its blow-up flags.
+  auto sweep = [&](const int tid, const int nt) {
+    long flags = 0;
     double* fx = tid == 0 ? fx_.data() : thread_fx_[tid - 1].data();
     double* fy = tid == 0 ? fy_.data() : thread_fy_[tid - 1].data();
     std::fill(fx, fx + ns_, 0.0);
@@ -420,6 +419,14 @@ void PdModel::force_kernel_impl() {
         flags += long(!(r2_max <= o.over_r2) | (r2_min < o.under_r2));  // |s| > s_max (NaN: see the integrators' probe)
       }
     }
+    return flags;
+  };
+  long flags = 0;
+  if (nthreads == 1) {
+    flags = sweep(0, 1);  // no parallel region: libgomp's even with if(false) costs a futex call per step
+  } else {
+#pragma omp parallel num_threads(nthreads) reduction(+ : flags)
+    flags += sweep(omp_get_thread_num(), omp_get_num_threads());
   }
   blowup_flags_ += flags;
   for (const auto& t : thread_fx_) for (int g = 0; g < ns_; ++g) fx_[g] += t[g];
