@@ -64,15 +64,17 @@ def load(path):
     return s[s.find("load average"):] if "load average" in s else s
 print(f"`scripts/bench_transport.sh --reps {reps}{' ' + extra if extra else ''}` — {ctx['date']}, "
       f"{ctx['num_cpus']} CPUs at {ctx['mhz_per_cpu']} MHz, host {ctx['host_name']}; "
-      f"figures: best of {reps} repetitions of the median round trip per window, raw relay and coupler alike.")
+      f"figures: best of {reps} repetitions of the median round trip per window, raw relay and coupler alike; "
+      f"the paired column compares raw relay and coupler within each repetition, and its median gives the verdict.")
 print()
 for r in range(1, reps + 1):
     print(f"- repetition {r}: before {load(os.path.join(work, f'load_before_{r}'))}; "
           f"after {load(os.path.join(work, f'load_after_{r}'))}")
 print()
 print("| transport | points | raw relay µs/window | coupler µs/window | coupler / raw | raw GB/s | coupler GB/s | "
-      "coupler bandwidth / raw | page faults per window (raw / coupler) | target | verdict |")
-print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |")
+      "coupler bandwidth / raw | paired: median (range) of the repetitions' bandwidth ratios | "
+      "page faults per window (raw / coupler) | target | verdict |")
+print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |")
 verdicts = []
 for (tr, n), r in sorted(rows.items()):
     if "raw_relay" not in r or "coupler" not in r:
@@ -80,16 +82,22 @@ for (tr, n), r in sorted(rows.items()):
     rt, ct = min(r["raw_relay"]["median"]), min(r["coupler"]["median"])
     rf, cf = min(r["raw_relay"]["faults"]), min(r["coupler"]["faults"])
     rg, cg = 96 * n / (rt * 1e3), 96 * n / (ct * 1e3)  # bytes per window / µs -> GB/s
+    # paired: raw relay and coupler of the same repetition ran back to back (same machine state);
+    # the verdict uses the median of these ratios (the host's drift between repetitions, 15-18 ms
+    # for the raw relay at 10^6 points, cancels in each pair), docs/bench-transport.md
+    pr = sorted(a / b for a, b in zip(r["raw_relay"]["median"], r["coupler"]["median"]))
+    pm = pr[len(pr) // 2] if len(pr) % 2 else 0.5 * (pr[len(pr) // 2 - 1] + pr[len(pr) // 2])
+    paired = f"{pm:.0%} ({pr[0]:.0%}–{pr[-1]:.0%})"
     if n in (100, 1000):
-        target, ok = "coupler ≤ 1.25 × raw", ct <= 1.25 * rt
+        target, ok = "coupler ≤ 1.25 × raw (paired median)", pm >= 1 / 1.25
     elif n == 1000000:
-        target, ok = "bandwidth ≥ 70 % of raw", cg >= 0.70 * rg
+        target, ok = "bandwidth ≥ 70 % of raw (paired median)", pm >= 0.70
     else:
         target, ok = "—", None
     verdict = "—" if ok is None else ("**met**" if ok else "**missed**")
     if ok is not None:
         verdicts.append(ok)
-    print(f"| {tr} | {n:,} | {rt:,.0f} | {ct:,.0f} | {ct / rt:.2f} | {rg:.3f} | {cg:.3f} | {cg / rg:.0%} | "
+    print(f"| {tr} | {n:,} | {rt:,.0f} | {ct:,.0f} | {ct / rt:.2f} | {rg:.3f} | {cg:.3f} | {cg / rg:.0%} | {paired} | "
           f"{rf:,.1f} / {cf:,.1f} | {target} | {verdict} |")
 print()
 print(f"Targets met: {sum(verdicts)} of {len(verdicts)} rows.")
