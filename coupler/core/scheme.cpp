@@ -124,6 +124,8 @@ struct ImplicitParallel::Impl {
   Eigen::Index nf = 0, ns = 0;                      // lengths of F and of [d; v]
   std::array<double, 2> block_weight{1.0, 1.0};
   bool initialized = false;
+  unsigned generation = 0;        // Exchange::interface_generation() the history belongs to
+  bool generation_known = false;  // false after restoring a state that predates the field
 };
 
 ImplicitParallel::ImplicitParallel(ImplicitOptions o) : opt_(std::move(o)), impl_(std::make_unique<Impl>()) {
@@ -157,11 +159,25 @@ WindowReport ImplicitParallel::run_window(unsigned, bool last, Exchange& x) {
       m.x_in = Eigen::VectorXd::Zero(m.nf + m.ns);  // window 0 started from rest
       m.weights = Eigen::VectorXd::Ones(m.nf + m.ns);
       m.initialized = true;
+      m.generation = x.interface_generation(), m.generation_known = true;
+    }
+    if (!m.generation_known) m.generation = x.interface_generation(), m.generation_known = true;
+    // A participant re-meshed (fracture: the structure announced a new interface, the fluid
+    // re-placed its markers on it): x^i and the secant history live on the old interfaces, and
+    // the lengths of F and [d; v] may have changed. Forget the history and repeat the window once
+    // from the new outputs (plain substitution), as the serial scheme does.
+    const bool remeshed = f.size() != m.nf || s.size() != m.ns || x.interface_generation() != m.generation;
+    if (remeshed) {
+      m.generation = x.interface_generation();
+      m.nf = f.size(), m.ns = s.size();
+      m.accel->initialize(m.nf + m.ns);
+      m.weights = Eigen::VectorXd::Ones(m.nf + m.ns);
+      m.block_weight = {1.0, 1.0};
     }
     m.x_tilde.resize(m.nf + m.ns);
     m.x_tilde << f, s;
     const Eigen::Index nd = m.ns / 2;  // s = [d; v]
-    if (it == 0) {
+    if (it == 0 || remeshed) {
       // preCICE's value preconditioner: D_b = 1/rms(x̃_b) for b = F and s = [d; v], at a window's
       // first iteration (within s the serial scheme's unweighted [d; v] is kept); a block that is
       // still zero (the structure's output in window 0) keeps its weight
@@ -175,7 +191,14 @@ WindowReport ImplicitParallel::run_window(unsigned, bool last, Exchange& x) {
         }
         m.weights.segment(first[b], len[b]).setConstant(m.block_weight[b]);
       }
-      if (changed) m.accel->set_weights(m.weights);
+      if (changed || remeshed) m.accel->set_weights(m.weights);
+    }
+    if (remeshed) {
+      x.record_iteration(it, 1.0);  // no residual across two interfaces
+      m.x_in = m.x_tilde;
+      x.send(Side::Fluid, {.checkpoint = wire::Checkpoint::Read});
+      x.send(Side::Structure, {.checkpoint = wire::Checkpoint::Read});
+      continue;
     }
     const double r_f = block_residual(m.x_in, m.x_tilde, 0, m.nf), r_d = block_residual(m.x_in, m.x_tilde, m.nf, nd);
     const double r = std::max(r_f, r_d);
@@ -248,6 +271,7 @@ void ImplicitParallel::save_state(acceleration::State& s) const {
   s.put("implicit-parallel.x_in", m.x_in);
   s.put("implicit-parallel.weights", m.weights);
   s.put("implicit-parallel.block_weights", std::vector<double>{m.block_weight[0], m.block_weight[1]});
+  s.put("implicit-parallel.generation", double(m.generation));
   m.accel->save(s);
 }
 
@@ -261,6 +285,9 @@ void ImplicitParallel::restore_state(acceleration::State& s) {
   m.weights = as_vector(s.take("implicit-parallel.weights", std::size_t(m.nf + m.ns)));
   const auto bw = s.take("implicit-parallel.block_weights", 2);
   m.block_weight = {bw[0], bw[1]};
+  // absent from checkpoints written before it existed: then adopt the run's generation
+  m.generation_known = s.peek_key() && *s.peek_key() == "implicit-parallel.generation";
+  m.generation = m.generation_known ? unsigned(s.take_integer("implicit-parallel.generation")) : 0;
   m.accel->initialize(m.nf + m.ns);
   m.accel->restore(s);
   m.initialized = true;

@@ -125,6 +125,17 @@ struct ParallelFake : fc::Exchange {
   void set_structure_output(const Eigen::VectorXd& x) override { s_out = x; }
   Eigen::VectorXd fluid_output() const override { return f_out; }
   void set_fluid_output(const Eigen::VectorXd& x) override { f_out = x; }
+  unsigned interface_generation() const override { return generation; }
+  // A re-mesh between two windows (fracture): n_new points from now on, the inputs restart from
+  // zero on the new interface (the coupler re-sends them mapped; here nothing carries over).
+  void remesh(Eigen::Index n_new) {
+    n = n_new, ++generation;
+    a.resize(2 * n);
+    for (Eigen::Index i = 0; i < 2 * n; ++i) a[i] = 1e3 * (1.0 + 0.2 * double(i)) * (i % 2 ? -0.5 : 1.0);
+    given_d = Eigen::VectorXd::Zero(2 * n), given_f = Eigen::VectorXd::Zero(2 * n);
+    f_out = Eigen::VectorXd::Zero(2 * n), s_out = Eigen::VectorXd::Zero(4 * n);
+  }
+  unsigned generation = 0;
   Eigen::VectorXd d_star() const { return a / (k + M); }
   Eigen::VectorXd f_star() const { return a * (k / (k + M)); }
 };
@@ -188,6 +199,30 @@ TEST(ImplicitParallelSchemeProtocol, BothSidesRunEachIterationFromTheSameOldData
   EXPECT_EQ(writes, 2u);        // window 0 (start) and window 1; the last window's acceptance ends the run
   EXPECT_TRUE(x.ended_fluid);
   EXPECT_TRUE(x.ended_structure);
+}
+
+// A participant re-meshes mid-run (the fracture path): the interface grows from 5 to 6 points and
+// changes generation; the scheme drops its history, repeats that window by substitution and
+// converges on the new interface, for every acceleration (no out-of-bounds write, no stale columns).
+TEST_P(ImplicitParallelScheme, SurvivesARemeshAndConvergesOnTheNewInterface) {
+  ParallelFake x(5);
+  fc::ImplicitOptions o;
+  o.acceleration = GetParam();
+  o.tolerance = 1e-8;
+  o.max_iterations = 400;
+  o.relaxation = 0.2;
+  auto scheme = fc::make_scheme(fsi::SchemeKind::ImplicitParallel, o);
+  scheme->start(x);
+  std::vector<fc::WindowReport> w;
+  for (unsigned k = 0; k < 5; ++k) {
+    if (k == 2) x.remesh(6);
+    w.push_back(scheme->run_window(k, k + 1 == 5, x));
+  }
+  for (unsigned k = 0; k < 5; ++k) EXPECT_TRUE(w[k].converged) << "window " << k;
+  ASSERT_EQ(x.s_out.size(), 4 * 6);
+  EXPECT_LT((x.s_out.head(2 * x.n) - x.d_star()).norm() / x.d_star().norm(), 1e-6);
+  EXPECT_LT((x.f_out - x.f_star()).norm() / x.f_star().norm(), 1e-6);
+  EXPECT_GE(w[2].iterations, 2u);  // the substitution after the re-mesh, then the converged iterations
 }
 
 TEST(ImplicitParallelSchemeLimits, UnacceleratedJacobiDivergesAndIsReportedUnconverged) {
