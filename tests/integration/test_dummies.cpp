@@ -85,6 +85,22 @@ TEST(Dummies, ParallelRunIsExact) {
   EXPECT_LT(r.summary["structure_max_rel_error"].get<double>(), 1e-12);
 }
 
+// The demo's endpoint: a fresh abstract-namespace Unix socket the launcher hands to the
+// participants; the same exact values as over tcp.
+TEST(Dummies, AbstractIpcEndpointRunIsExact) {
+  TempDir d;
+  std::string s = base_scene("explicit-serial", 6);
+  const std::string key = "scheme = \"explicit-serial\"";
+  ASSERT_NE(s.find(key), std::string::npos);
+  s.replace(s.find(key), key.size(), key + "\nendpoint = \"ipc://@*\"");
+  auto r = launch(d, s);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.summary["windows_done"], 6);
+  EXPECT_EQ(r.summary["participants"]["coupler"]["endpoint"].get<std::string>().rfind("ipc://@fsi-coupler-", 0), 0u);
+  EXPECT_LT(r.summary["fluid_max_rel_error"].get<double>(), 1e-12);
+  EXPECT_LT(r.summary["structure_max_rel_error"].get<double>(), 1e-12);
+}
+
 TEST(Dummies, FluidBuildsItsMarkersFromThePeerMesh) {
   TempDir d;
   std::string s = base_scene();
