@@ -182,6 +182,8 @@ class Participant:
         self._write_ckpt = self._read_ckpt = False
         self._lost = False
         self.wait_time_s = 0.0
+        self.mesh_updates = 0        # mid-run re-meshes (set_mesh after the first input)
+        self._mesh_pending = False   # the Hello had no mesh: set_mesh() sends it after the Welcome
         self.window_timeout_s = 600.0
 
     # ---- declarations -------------------------------------------------------------------------
@@ -211,15 +213,44 @@ class Participant:
             self._fail(f"set_mesh(): {len(points)} points but {len(volumes)} volumes (one volume per point)")
         if not (np.all(np.isfinite(points)) and np.all(volumes > 0)):
             self._fail("set_mesh(): points must be finite and volumes > 0")
-        self.points, self.volumes = points, volumes
         if self._state == "declared":
+            self.points, self.volumes = points, volumes
             return
         if self._state != "initialized" or len(points) == 0:
             self._fail("set_mesh() after initialize() needs a non-empty mesh during the coupling")
-        # phase (c) / re-meshing: a MeshUpdate; the written values no longer match the mesh
-        b = flatbuffers.Builder(512 + 24 * len(points))
-        pts = _create_vec2_vector(b, points)
-        vols = _create_double_vector(b, volumes)
+        if self._mesh_pending:  # phase (c): the Hello had no mesh; the Welcome told the peer's
+            self.points, self.volumes = points, volumes
+            self._send_mesh_update()
+            self._mesh_pending = False
+            return
+        # re-meshing mid-run (as the C++ Participant::set_mesh): at the start of a window, with that
+        # window's input in hand; the coupler then sends this window's input again on the new mesh
+        self._ensure_input()
+        if self._state != "initialized":
+            self._fail("set_mesh(): the coupling ended with this window's input")
+        if self._steps_in_window != 0 or self._time_in_window != 0:
+            self._fail(f"set_mesh() mid-run must come at the start of a window, before advance(); window {self.window} "
+                       f"has already advanced {self._steps_in_window} step(s)")
+        self.points, self.volumes = points, volumes
+        self._send_mesh_update()
+        self.mesh_updates += 1
+        t0 = time.monotonic()
+        m = self._receive(2 * self.window_timeout_s + 5, "this window's input on the new mesh (after a MeshUpdate)")
+        self.wait_time_s += time.monotonic() - t0
+        if m.BodyType() != Body.Body.WindowData:
+            self._fail(f"expected this window's input again after a MeshUpdate, got body type {m.BodyType()}")
+        if m.Window() != self.window or m.Iteration() != self.iteration:
+            self._fail(f"out-of-order message from the coupler: after a MeshUpdate in window {self.window} (iteration "
+                       f"{self.iteration}) its input came for window {m.Window()} (iteration {m.Iteration()})")
+        d = WindowData.WindowData()
+        d.Init(m.Body().Bytes, m.Body().Pos)
+        self._take_fields(d)  # the checkpoint flags stay as the window's first input set them
+
+    def _send_mesh_update(self):
+        """A MeshUpdate with the current mesh; what was written belongs to the old one."""
+        b = flatbuffers.Builder(512 + 24 * len(self.points))
+        pts = _create_vec2_vector(b, self.points)
+        vols = _create_double_vector(b, self.volumes)
         MeshUpdate.Start(b)
         MeshUpdate.AddPoints(b, pts)
         MeshUpdate.AddVolumes(b, vols)
@@ -336,6 +367,7 @@ class Participant:
         self.write_fields = [w.WriteFields(i).decode() for i in range(w.WriteFieldsLength())]
         if not (self.window_length > 0 and self.substeps > 0):
             self._fail(f"Welcome: invalid window length {self.window_length} / substeps {self.substeps}")
+        self._mesh_pending = len(self.points) == 0
         self._state = "initialized"
 
     def resume_at(self, window):
@@ -366,6 +398,9 @@ class Participant:
                 self._write_ckpt = True
         if d.End():
             self._state = "ended"
+        self._take_fields(d)
+
+    def _take_fields(self, d):
         self._input = {}
         for i in range(d.FieldsLength()):
             f = d.Fields(i)

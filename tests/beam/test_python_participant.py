@@ -9,6 +9,8 @@
    at the analytic spring equilibrium k phi = M(phi) of the loads it received.
 3. Solver swap: one coupled scene run twice, `solver = "beam"` then `solver = "python-plate"` (no
    other change): the beam settles at q L^4/(8 E'I), the plate (spring 3 E'I/L) at q L^4/(6 E'I).
+4. Re-meshing: a Python structure (tests/beam/remesh_structure.py) calls set_mesh() mid-run and
+   gets that window's input again on its new mesh, as the C++ Participant does.
 Usage: test_python_participant.py BIN_DIR SOURCE_DIR
 """
 import json
@@ -24,6 +26,7 @@ BIN, SRC = sys.argv[1], sys.argv[2]
 PY = "/usr/bin/python3"
 PLATE = os.path.join(SRC, "structure_solver", "python", "plate_participant.py")
 STUB = os.path.join(SRC, "tests", "beam", "constant_fluid.py")
+REMESH = os.path.join(SRC, "tests", "beam", "remesh_structure.py")
 
 DUMMIES = """
 [coupling]
@@ -87,6 +90,7 @@ def run_coupled(scene_text, fluid_cmd, structure_cmd, timeout=60):
         logs[name].seek(0)
         text[name] = logs[name].read()
         logs[name].close()
+    summaries["_out"] = out
     return codes, summaries, text
 
 
@@ -205,6 +209,42 @@ class CoupledToStub(unittest.TestCase):
         # the plate: spring k = 3 E'I/L, so phi = (q L^2/2)/k and the tip moves q L^4/(6 E'I)
         self.assertLess(abs(h["spring_N_m_rad"] - 3 * EI / 1e-2), 1e-12 * 3 * EI / 1e-2)
         self.assertLess(abs(h["tip_deflection_m"] + q * 1e-2 ** 4 / (6 * EI)), 1e-2 * q * 1e-2 ** 4 / (6 * EI))
+
+
+REMESH_SCENE = """
+[coupling]
+scheme = "explicit-serial"
+windows = 8
+window_timeout_s = 20
+handshake_timeout_s = 20
+
+[stub]
+dt_s = 5.0e-3
+body_force_N_m3 = [100.0, 0.0]
+
+[remesh]
+points_before = 11
+points_after = 15
+at_window = 3
+length_m = 1.0e-2
+node_volume_m3 = 1.0e-9
+depth_m = 1.0e-3
+dt_s = 1.0e-3
+"""
+
+
+class Remesh(unittest.TestCase):
+    def test_python_structure_remeshes_mid_run(self):
+        # set_mesh() at the start of window 3 sends a MeshUpdate and takes that window's input
+        # again on the new mesh: 11 values in windows 0-2, 15 from window 3 on, no protocol error
+        codes, s, logs = run_coupled(REMESH_SCENE, [PY, STUB], [PY, REMESH])
+        self.assertEqual(codes, {"coupler": 0, "fluid": 0, "structure": 0}, logs)
+        with open(os.path.join(s["_out"], "remesh_structure.json")) as f:
+            out = json.load(f)
+        self.assertEqual(out["input_lengths"], [11, 11, 11] + [15] * 5)
+        self.assertEqual(out["mesh_updates"], 1)
+        self.assertEqual(s["coupler"]["remeshing"]["structure_mesh_updates"], 1)
+        self.assertEqual(s["coupler"]["remeshing"]["mapping_rebuilds"], 1)
 
 
 if __name__ == "__main__":
