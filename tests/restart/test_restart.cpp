@@ -31,58 +31,20 @@ using fsi::reliability::source;
 using fsi::reliability::slurp;
 using Dir = fsi::reliability::TempDir;  // a private directory per test, kept if the test fails
 
-struct Result {
-  int code = -1;
-  std::string log;
-  json summary;
-};
+using Result = fsi::testing::Result;  // code, output (the launch log), summary
 
-// fsi-launch SCENE --out OUT [extra], in the background.
-struct Launch {
-  pid_t pid = -1;
-  fs::path out, log;
-  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
-  Launch(const fs::path& scene, const fs::path& out_dir, const std::vector<std::string>& extra = {}) : out(out_dir) {
-    fs::create_directories(out.parent_path());
+// fsi-launch SCENE --out OUT [extra], in the background (tests/common/process.hpp), its log next to
+// OUT (OUT.launchN.log, one per launch: a restart keeps the killed run's log); runs are long here.
+struct Launch : fsi::testing::Launch {
+  Launch(const fs::path& scene, const fs::path& out_dir, const std::vector<std::string>& extra = {})
+      : fsi::testing::Launch(scene, out_dir, log_next_to(out_dir), extra) {}
+  Result finish(double timeout_s = 300) { return fsi::testing::Launch::finish(timeout_s); }
+
+ private:
+  static fs::path log_next_to(const fs::path& out) {
     static int n = 0;
-    log = out.parent_path() / (out.filename().string() + ".launch" + std::to_string(n++) + ".log");
-    std::vector<std::string> args{bin + "/fsi-launch", scene.string(), "--out", out.string(), "--bin-dir", bin, "--root", source};
-    args.insert(args.end(), extra.begin(), extra.end());
-    pid = ::fork();
-    if (pid == 0) {
-      FILE* f = std::fopen(log.c_str(), "w");
-      ::dup2(fileno(f), 1);
-      ::dup2(fileno(f), 2);
-      std::vector<char*> argv;
-      for (auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      ::execv(argv[0], argv.data());
-      ::_exit(127);
-    }
-  }
-  double seconds() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
-  bool running() const { return ::waitpid(pid, nullptr, WNOHANG) == 0; }
-  Result finish(double timeout_s = 300) {
-    Result r;
-    int st = 0;
-    for (;;) {
-      const pid_t w = ::waitpid(pid, &st, WNOHANG);
-      if (w == pid) break;
-      if (seconds() > timeout_s) {
-        ::kill(pid, SIGTERM);
-        ::waitpid(pid, &st, 0);
-        r.log = "(timed out)\n";
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    r.log += slurp(log);
-    try {
-      r.summary = json::parse(slurp(out / "summary.json"));
-    } catch (...) {
-    }
-    return r;
+    fs::create_directories(out.parent_path());
+    return out.parent_path() / (out.filename().string() + ".launch" + std::to_string(n++) + ".log");
   }
 };
 
@@ -142,7 +104,7 @@ void kill_and_restart_dummies(const std::string& scheme) {
   const fs::path scene = d.path / "scene.toml";
   std::ofstream(scene) << dummies_scene(200, 20, 0.002, scheme);
   auto ref = Launch(scene, d.path / "ref").finish();
-  ASSERT_EQ(ref.code, 0) << ref.log;
+  ASSERT_EQ(ref.code, 0) << ref.output;
 
   Launch a(scene, d.path / "run");
   const auto ck60 = fsi::checkpoint::file_name(d.path / "run", "structure", 60);
@@ -151,13 +113,13 @@ void kill_and_restart_dummies(const std::string& scheme) {
   ASSERT_GT(victim, 0);
   ::kill(victim, SIGKILL);
   auto killed = a.finish();
-  ASSERT_NE(killed.code, 0) << "the run finished before the kill: " << killed.log;
+  ASSERT_NE(killed.code, 0) << "the run finished before the kill: " << killed.output;
   ASSERT_EQ(killed.summary["culprit"], "structure") << killed.summary.dump(1);
   const unsigned done = killed.summary.value("windows_done", 0u);
   EXPECT_LT(done, 200u);
 
   auto r = Launch(scene, d.path / "run", {"--restart"}).finish();
-  ASSERT_EQ(r.code, 0) << r.log;
+  ASSERT_EQ(r.code, 0) << r.output;
   const unsigned from = r.summary["restarted_from_window"];
   EXPECT_GE(from, 60u);
   EXPECT_EQ(from % 20, 0u);
@@ -200,13 +162,13 @@ TEST(Restart, LauncherSigtermWritesACommonCheckpoint) {
     EXPECT_EQ(fsi::checkpoint::windows_on_disk(d.path / "run", p).back(), w) << p;  // the stop's checkpoint is the newest
   }
   auto r = Launch(scene, d.path / "run", {"--restart"}).finish();
-  ASSERT_EQ(r.code, 0) << r.log;
+  ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.summary["restarted_from_window"], w);
   EXPECT_EQ(r.summary["windows_done"], 200);
   EXPECT_LE(r.summary["fluid_max_rel_error"].get<double>(), 1e-12);
   EXPECT_LE(r.summary["structure_max_rel_error"].get<double>(), 1e-12);
   auto ref = Launch(scene, d.path / "ref").finish();
-  ASSERT_EQ(ref.code, 0) << ref.log;
+  ASSERT_EQ(ref.code, 0) << ref.output;
   EXPECT_EQ(coupling_columns(d.path / "run/coupling.csv"), coupling_columns(d.path / "ref/coupling.csv"));
 }
 
@@ -221,10 +183,10 @@ TEST(Restart, BadCheckpointsAreRefusedWithAReason) {
   ASSERT_EQ(fsi::checkpoint::windows_on_disk(run, "coupler"), (std::vector<std::uint64_t>{10, 20, 30}));
   auto expect_refusal = [&](const fs::path& sc, const std::string& what) {
     auto r = Launch(sc, run, {"--restart"}).finish();
-    EXPECT_EQ(r.code, 2) << r.log;
+    EXPECT_EQ(r.code, 2) << r.output;
     EXPECT_EQ(r.summary["status"], "invalid") << r.summary.dump(1);
     EXPECT_NE(r.summary["error"].get<std::string>().find(what), std::string::npos) << r.summary["error"];
-    EXPECT_EQ(r.log.find("listening"), std::string::npos) << "a process started: " << r.log;
+    EXPECT_EQ(r.output.find("listening"), std::string::npos) << "a process started: " << r.output;
   };
   // one flipped byte in the fluid's newest checkpoint
   const auto f30 = fsi::checkpoint::file_name(run, "fluid", 30);
@@ -244,7 +206,7 @@ TEST(Restart, BadCheckpointsAreRefusedWithAReason) {
   // one process lacks the newest window: the newest complete set is used
   fs::remove(fsi::checkpoint::file_name(run, "structure", 30));
   auto r = Launch(scene, run, {"--restart"}).finish();
-  EXPECT_EQ(r.code, 0) << r.log;
+  EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.summary["restarted_from_window"], 20);
   EXPECT_EQ(r.summary["windows_done"], 40);
   // nothing to restart from
@@ -332,7 +294,7 @@ void kill_and_restart_flap(const FlapCase& c) {
   const fs::path scene = d.path / "flap.toml";
   std::ofstream(scene) << flap_scene(c.file, c.windows, c.every, c.acceleration);
   auto ref = Launch(scene, d.path / "ref").finish();
-  ASSERT_EQ(ref.code, 0) << ref.log;
+  ASSERT_EQ(ref.code, 0) << ref.output;
 
   Launch a(scene, d.path / "run");
   const auto ck = fsi::checkpoint::file_name(d.path / "run", c.victim, std::uint64_t(c.kill_after));
@@ -341,13 +303,13 @@ void kill_and_restart_flap(const FlapCase& c) {
   ASSERT_GT(victim, 0) << "the run ended before the kill: " << slurp(a.log);
   ::kill(victim, SIGKILL);
   auto killed = a.finish();
-  ASSERT_NE(killed.code, 0) << "the run finished before the kill: " << killed.log;
+  ASSERT_NE(killed.code, 0) << "the run finished before the kill: " << killed.output;
   EXPECT_EQ(killed.summary["culprit"], c.victim) << killed.summary.dump(1);
   const unsigned done = killed.summary.value("windows_done", 0u);
   ASSERT_LT(done, unsigned(c.windows));
 
   auto r = Launch(scene, d.path / "run", {"--restart"}).finish();
-  ASSERT_EQ(r.code, 0) << r.log;
+  ASSERT_EQ(r.code, 0) << r.output;
   // the newest complete set: the victim's window-`kill_after` file may be the only one of its
   // window (the others had not reached it), then the set before it
   const unsigned from = r.summary["restarted_from_window"];
@@ -410,7 +372,7 @@ void kill_and_restart_fracture(bool sigterm = false) {
   Dir d;
   const fs::path scene = fs::path(source) / "configs" / "flap_fracture_restart_test.toml";
   auto ref = Launch(scene, d.path / "ref").finish();
-  ASSERT_EQ(ref.code, 0) << ref.log;
+  ASSERT_EQ(ref.code, 0) << ref.output;
   const json& sref = ref.summary["participants"]["structure"];
   ASSERT_GE(sref["headline"]["interface_updates"].get<int>(), 3) << "the scene no longer re-meshes: " << sref.dump(1);
 
@@ -430,14 +392,14 @@ void kill_and_restart_fracture(bool sigterm = false) {
     ASSERT_GT(victim, 0) << "the run ended before the kill: " << slurp(a.log);
     ::kill(victim, SIGKILL);
     auto killed = a.finish();
-    ASSERT_NE(killed.code, 0) << "the run finished before the kill: " << killed.log;
+    ASSERT_NE(killed.code, 0) << "the run finished before the kill: " << killed.output;
     EXPECT_EQ(killed.summary["culprit"], "structure") << killed.summary.dump(1);
     done = killed.summary.value("windows_done", 0u);
   }
   ASSERT_LT(done, unsigned(windows));
 
   auto r = Launch(scene, d.path / "run", {"--restart"}).finish();
-  ASSERT_EQ(r.code, 0) << r.log;
+  ASSERT_EQ(r.code, 0) << r.output;
   const unsigned from = r.summary["restarted_from_window"];
   if (sigterm) {
     EXPECT_EQ(from, done);  // the stop's common checkpoint
