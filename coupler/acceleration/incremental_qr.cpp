@@ -70,8 +70,40 @@ void IncrementalQR::rotate_q(Eigen::Index first, Eigen::Index last, bool descend
   }
 }
 
-// The fused pass of insert(): per row p, q_p = (v_p − Q_p · s) / ρ appended as column m, then
-// the rotations for i = m..first+1. Returns qᵀ y when y is given.
+// The fused pass of insert() for R rows at once: per row p, q_p = (v_p − Q_p · s) / ρ appended as
+// column m, then the rotations for i = m..first+1. Each row's rotations form a chain (rotation i
+// reads the element rotation i+1 wrote): the running element stays in a register, and R = 4
+// independent rows are interleaved to hide the chain's latency (bench_acceleration: 20-30 % less
+// time per IQN-ILS iteration at 10^2-10^4 points, docs/coupling-math.md §3.1). The arithmetic of
+// each element, and the order in which qᵀ y is summed over the rows, are those of one row at a time.
+template <int R>
+static inline void gram_schmidt_rows(double* const* rows, Eigen::Index first, Eigen::Index m, const double* v,
+                                     const double* s, const double* c, const double* sn, double inv_rho,
+                                     const double* y, double& qty) {
+  double dot[R];
+  for (int r = 0; r < R; ++r) dot[r] = 0.0;
+  for (Eigen::Index j = 0; j < m; ++j)
+    for (int r = 0; r < R; ++r) dot[r] += rows[r][j] * s[j];
+  for (int r = 0; r < R; ++r) {
+    const double q = (v[r] - dot[r]) * inv_rho;
+    if (y) qty += q * y[r];
+    rows[r][m] = q;
+  }
+  // keep each row's running element b in a register: a = row[i-1] is untouched until now
+  double b[R];
+  for (int r = 0; r < R; ++r) b[r] = rows[r][m];
+  for (Eigen::Index i = m; i > first; --i) {
+    const double ci = c[i], si = sn[i];
+    for (int r = 0; r < R; ++r) {
+      const double a = rows[r][i - 1];
+      rows[r][i] = -si * a + ci * b[r];
+      b[r] = ci * a + si * b[r];
+    }
+  }
+  for (int r = 0; r < R; ++r) rows[r][first] = b[r];
+}
+
+// Returns qᵀ y when y is given.
 double IncrementalQR::rotate_q_gram_schmidt(Eigen::Index first, Eigen::Index m, const double* v,
                                              double inv_rho, const double* y) {
   const Eigen::Index n = q_.rows();
@@ -79,18 +111,16 @@ double IncrementalQR::rotate_q_gram_schmidt(Eigen::Index first, Eigen::Index m, 
   const double* sn = gs_.data();
   const double* s = s_.data();
   double qty = 0.0;
-  for (Eigen::Index p = 0; p < n; ++p) {
+  constexpr int R = 4;
+  Eigen::Index p = 0;
+  for (; p + R <= n; p += R) {
+    double* rows[R];
+    for (int r = 0; r < R; ++r) rows[r] = q_.row(p + r).data();
+    gram_schmidt_rows<R>(rows, first, m, v + p, s, c, sn, inv_rho, y ? y + p : nullptr, qty);
+  }
+  for (; p < n; ++p) {
     double* row = q_.row(p).data();
-    double dot = 0.0;
-    for (Eigen::Index j = 0; j < m; ++j) dot += row[j] * s[j];
-    const double q = (v[p] - dot) * inv_rho;
-    if (y) qty += q * y[p];
-    row[m] = q;
-    for (Eigen::Index i = m; i > first; --i) {
-      const double a = row[i - 1], b = row[i];
-      row[i - 1] = c[i] * a + sn[i] * b;
-      row[i] = -sn[i] * a + c[i] * b;
-    }
+    gram_schmidt_rows<1>(&row, first, m, v + p, s, c, sn, inv_rho, y ? y + p : nullptr, qty);
   }
   return qty;
 }
