@@ -664,16 +664,11 @@ void Coupler::send(Side side, const WindowControl& c) {
                                                     other.out1.subspan(lo, hi - lo), std::span<const double>(p.volumes).subspan(lo, hi - lo),
                                                     bfd.subspan(lo, hi - lo));
         };
-        units::PassResult r;
-        if (n >= PassPool::kMinPoints && passes_.parallel()) {  // two halves on two cores
-          units::PassResult r1, r2;
-          auto first = [&] { r1 = pass(0, n / 2); };
-          auto second = [&] { r2 = pass(n / 2, n); };
-          passes_.run2(second, first);
-          r = {std::max(r1.max_norm, r2.max_norm), r1.output_finite && r2.output_finite};
-        } else {
-          r = pass(0, n);
-        }
+        units::PassResult r1, r2;  // two halves, on two cores when large (bitwise the one pass)
+        auto first = [&] { r1 = pass(0, n / 2); };
+        auto second = [&] { r2 = pass(n / 2, n); };
+        passes_.run2(second, first, n);
+        const units::PassResult r{std::max(r1.max_norm, r2.max_norm), r1.output_finite && r2.output_finite};
         require_sent_finite(other, p, other.out1, fields::marker_forces, r.output_finite);
         max_force_N_ = r.max_norm;
       } else {
@@ -694,39 +689,32 @@ void Coupler::send(Side side, const WindowControl& c) {
     std::span<Vec2> disp, vel;
     auto vd = proto::vec2s_uninitialized(b, n, disp);
     if (other.has_output) {
-      const bool identity = motion_map_->is_identity();
-      auto convert = [&](std::span<const Vec2> in, std::span<Vec2> out, bool velocity) {
-        // own units -> SI, consistent mapping, SI -> fluid units (seed §4: dX_l = u_i / L0)
-        const char* field = velocity ? fields::velocities : fields::displacements;
-        if (identity) {  // one pass straight into the outgoing buffer, checking the output
-          const auto r = velocity ? units::velocities_between(other.units, p.units, in, out)
-                                  : units::displacements_between(other.units, p.units, in, out);
-          require_sent_finite(other, p, in, field, r.output_finite);
-          if (!velocity) max_disp_m_ = r.max_norm;
-          return;
-        }
-        refuse_non_finite(other, in, field);
-        scratch_a_.resize(in.size());
-        std::span<Vec2> si = scratch_a_;
-        velocity ? units::velocities_to_si(other.units, in, si) : units::displacements_to_si(other.units, in, si);
-        if (!velocity) max_disp_m_ = max_norm(si);
-        motion_map_->map(si, out);
-        velocity ? units::velocities_from_si(p.units, out, out) : units::displacements_from_si(p.units, out, out);
-        require_sent_finite(other, p, in, field, units::all_finite(out));
-      };
       flatbuffers::Offset<flatbuffers::Vector<const wire::Vec2*>> vv;
-      if (identity && n >= PassPool::kMinPoints && passes_.parallel() && b.GetSize() + n * sizeof(Vec2) + 64 <= bytes) {
-        // both passes at once on two cores (the builder has room for both vectors: no reallocation
-        // moves `disp` while it is being written)
+      if (motion_map_->is_identity()) {
+        // one pass per field straight into the outgoing buffer, checking the output; both at once
+        // on two cores when large. `bytes` counts both vectors, so allocating the second cannot
+        // move the first while it is written.
         vv = proto::vec2s_uninitialized(b, n, vel);
         units::PassResult rd, rv;
         auto displacements = [&] { rd = units::displacements_between(other.units, p.units, other.out1, disp); };
         auto velocities = [&] { rv = units::velocities_between(other.units, p.units, other.out2, vel); };
-        passes_.run2(velocities, displacements);
+        passes_.run2(velocities, displacements, n);
         require_sent_finite(other, p, other.out1, fields::displacements, rd.output_finite);
         require_sent_finite(other, p, other.out2, fields::velocities, rv.output_finite);
         max_disp_m_ = rd.max_norm;
       } else {
+        // own units -> SI, consistent mapping, SI -> fluid units (seed §4: dX_l = u_i / L0)
+        auto convert = [&](std::span<const Vec2> in, std::span<Vec2> out, bool velocity) {
+          const char* field = velocity ? fields::velocities : fields::displacements;
+          refuse_non_finite(other, in, field);
+          scratch_a_.resize(in.size());
+          std::span<Vec2> si = scratch_a_;
+          velocity ? units::velocities_to_si(other.units, in, si) : units::displacements_to_si(other.units, in, si);
+          if (!velocity) max_disp_m_ = max_norm(si);
+          motion_map_->map(si, out);
+          velocity ? units::velocities_from_si(p.units, out, out) : units::displacements_from_si(p.units, out, out);
+          require_sent_finite(other, p, in, field, units::all_finite(out));
+        };
         convert(other.out1, disp, false);
         vv = proto::vec2s_uninitialized(b, n, vel);
         convert(other.out2, vel, true);

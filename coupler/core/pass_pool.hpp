@@ -27,11 +27,12 @@ class PassPool {
   // Whether run2 runs its two tasks at the same time (a second CPU is allowed and not disabled).
   bool parallel() const { return parallel_; }
 
-  // Runs a() on the worker and b() on the caller, returning when both are done (a() then b() on
-  // the caller when !parallel()). Neither may throw.
+  // Runs a() on the worker and b() on the caller, returning when both are done; a() then b() on
+  // the caller when !parallel() or the passes cover fewer than kMinPoints points (a wake-up of the
+  // worker would cost more than it saves). Neither may throw.
   template <class A, class B>
-  void run2(A& a, B& b) {
-    if (!parallel_) {
+  void run2(A& a, B& b, std::size_t points = kMinPoints) {
+    if (!parallel_ || points < kMinPoints) {
       a();
       b();
       return;
