@@ -4,24 +4,12 @@
 structure receives the uniform body-force density [stub] body_force_N_m3 (with the reaction sign
 and b_i = F_l dV_l / dV_i of the coupler, seed §4). It checks nothing itself; the structure's
 summary is compared with its analytic equilibrium by test_python_participant.py."""
-import argparse
-import os
-import sys
-import tomllib
-
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "structure_solver", "python"))
+from stub_args import parse
 from fsi_participant import ROLE_FLUID, Participant  # noqa: E402
 
-ap = argparse.ArgumentParser()
-for k in ("--scene", "--out", "--endpoint", "--name"):
-    ap.add_argument(k, default="")
-ap.add_argument("--check", action="store_true")
-a = ap.parse_args()
-stub = tomllib.load(open(a.scene, "rb"))["stub"]
-if a.check:
-    sys.exit(0)
+a, stub = parse("stub")
 p = Participant(a.name or "fluid", a.endpoint)
 p.set_role(ROLE_FLUID)
 p.set_units_si()

@@ -5,25 +5,15 @@ body does): a line of [remesh] points_before nodes, replaced at the start of win
 body-force density, checks it has one value per current node and is finite, and writes zero
 motion. It records the input length of every window in OUT/remesh_structure.json, which
 test_python_participant.py compares with the expected sequence."""
-import argparse
 import json
 import os
-import sys
-import tomllib
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "structure_solver", "python"))
+from stub_args import parse
 from fsi_participant import ROLE_STRUCTURE, Participant  # noqa: E402
 
-ap = argparse.ArgumentParser()
-for k in ("--scene", "--out", "--endpoint", "--name"):
-    ap.add_argument(k, default="")
-ap.add_argument("--check", action="store_true")
-a = ap.parse_args()
-cfg = tomllib.load(open(a.scene, "rb"))["remesh"]
-if a.check:
-    sys.exit(0)
+a, cfg = parse("remesh")
 
 
 def line(n):

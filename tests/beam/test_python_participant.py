@@ -128,17 +128,19 @@ thickness_m = 1.0e-3
 depth_m = 1.0
 """
 
+STUB_SECTION = """
+[stub]
+dt_s = 5.0e-3
+body_force_N_m3 = [100.0, 0.0]
+"""
+
 COUPLED = """
 [coupling]
 scheme = "explicit-serial"
 end_time_s = 1.5
 window_timeout_s = 20
 handshake_timeout_s = 20
-
-[stub]
-dt_s = 5.0e-3
-body_force_N_m3 = [100.0, 0.0]
-"""
+""" + STUB_SECTION
 
 PLATE_SECTION = """
 [structure]
@@ -211,17 +213,7 @@ class CoupledToStub(unittest.TestCase):
         self.assertLess(abs(h["tip_deflection_m"] + q * 1e-2 ** 4 / (6 * EI)), 1e-2 * q * 1e-2 ** 4 / (6 * EI))
 
 
-REMESH_SCENE = """
-[coupling]
-scheme = "explicit-serial"
-windows = 8
-window_timeout_s = 20
-handshake_timeout_s = 20
-
-[stub]
-dt_s = 5.0e-3
-body_force_N_m3 = [100.0, 0.0]
-
+REMESH_SCENE = COUPLED.replace("end_time_s = 1.5", "windows = 8") + """
 [remesh]
 points_before = 11
 points_after = 15
