@@ -67,6 +67,8 @@ const BadScene cases[] = {
      "points_file = \"no-such-points.csv\"", "no-such-points.csv", false},
     // [launch] placement: a CPU the machine does not have
     {"launch_cpu_missing", "", "", "\n[launch]\ncpus = [0, 4096]\n", "launch.cpus", true},
+    // [launch] scheduling: only "normal" and "batch"
+    {"launch_scheduling_unknown", "", "", "\n[launch]\nscheduling = \"realtime\"\n", "launch.scheduling", true},
     // a key that has no effect in a coupled run
     {"coupled_fluid_exact_end", "flap_coarse_test", "end_time = 20.0 ", "exact_end = false\nend_time = 20.0 ", "fluid.time.exact_end",
      false},
