@@ -4,6 +4,8 @@
 // (Write on a window's first input, Read on every repeat, the end flag on the last window).
 #include <gtest/gtest.h>
 
+#include <fsi/acceleration/state.hpp>
+
 #include <Eigen/Core>
 
 #include <fsi/acceleration/acceleration.hpp>
@@ -223,6 +225,45 @@ TEST_P(ImplicitParallelScheme, SurvivesARemeshAndConvergesOnTheNewInterface) {
   EXPECT_LT((x.s_out.head(2 * x.n) - x.d_star()).norm() / x.d_star().norm(), 1e-6);
   EXPECT_LT((x.f_out - x.f_star()).norm() / x.f_star().norm(), 1e-6);
   EXPECT_GE(w[2].iterations, 2u);  // the substitution after the re-mesh, then the converged iterations
+}
+
+// Restart state: what save_state() writes is read back by restore_state() and the run goes on
+// exactly as the uninterrupted one; a state written before the interface generation was kept
+// (no "implicit-parallel.generation" record) is still read and the run goes on (no spurious
+// re-mesh: the same number of iterations).
+TEST(ImplicitParallelSchemeState, RestoredStateContinuesTheRunWithOrWithoutTheGenerationRecord) {
+  fc::ImplicitOptions o;
+  o.acceleration = "iqn-ils";
+  o.tolerance = 1e-8;
+  o.max_iterations = 400;
+  o.relaxation = 0.2;
+  ParallelFake x(5);
+  x.generation = 3;  // the interface was announced three times before (not 0: the default)
+  auto scheme = fc::make_scheme(fsi::SchemeKind::ImplicitParallel, o);
+  scheme->start(x);
+  for (unsigned k = 0; k < 2; ++k) scheme->run_window(k, false, x);
+  fsi::acceleration::State saved;
+  scheme->save_state(saved);
+  bool has_generation = false;
+  fsi::acceleration::State old_format;
+  for (const auto& r : saved.records()) {
+    if (r.key == "implicit-parallel.generation") has_generation = true;
+    else old_format.append(r);
+  }
+  ASSERT_TRUE(has_generation);
+  const ParallelFake at_boundary = x;
+  const auto uninterrupted = scheme->run_window(2, true, x);
+  for (auto* st : {&saved, &old_format}) {
+    ParallelFake y = at_boundary;
+    auto resumed = fc::make_scheme(fsi::SchemeKind::ImplicitParallel, o);
+    resumed->restore_state(*st);
+    st->finish();
+    const auto w = resumed->run_window(2, true, y);
+    EXPECT_TRUE(w.converged);
+    EXPECT_EQ(w.iterations, uninterrupted.iterations);
+    EXPECT_EQ(y.s_out, x.s_out);
+    EXPECT_EQ(y.f_out, x.f_out);
+  }
 }
 
 TEST(ImplicitParallelSchemeLimits, UnacceleratedJacobiDivergesAndIsReportedUnconverged) {
