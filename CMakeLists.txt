@@ -22,6 +22,12 @@ option(FSI_FUZZ "Build the libFuzzer harnesses tests/fuzz (clang only; implies F
 if(FSI_FUZZ)
   set(FSI_SANITIZE ON CACHE BOOL "" FORCE)
 endif()
+# Unity (jumbo) build of the libraries and programs: each target compiles its sources as one or two
+# translation units, so the heavy headers (Eigen, nlohmann/json, toml++, zmq, FlatBuffers) are parsed
+# once per target instead of once per file. It cuts the demo's compile time by a third
+# (docs/flap-study.md, "First run"); tests and benchmarks stay one file per unit. A file whose
+# file-local names clash with a sibling's carries SKIP_UNITY_BUILD_INCLUSION in its CMakeLists.txt.
+option(FSI_UNITY_BUILD "Compile each library and program as one translation unit per target (faster fresh builds)" ON)
 set(FSI_SANITIZE_OPT "-O1" CACHE STRING "Optimisation level of the FSI_SANITIZE build (replaces the build type's)")
 
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
@@ -73,11 +79,14 @@ endif()
 
 # ---- the code's rooms ------------------------------------------------------
 # Each folder owns its CMakeLists.txt; the order follows the dependency graph.
+set(CMAKE_UNITY_BUILD ${FSI_UNITY_BUILD})
+set(CMAKE_UNITY_BUILD_BATCH_SIZE 16)
 foreach(dir protocol coupler fluid_solver structure_solver)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
+set(CMAKE_UNITY_BUILD OFF)  # tests and benchmarks: one unit per file (their helpers share names)
 if(FSI_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
   add_subdirectory(tests)
 endif()

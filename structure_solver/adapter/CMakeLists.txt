@@ -8,3 +8,5 @@ add_library(fsi_structure_adapter coupled.cpp coupled_fracture.cpp)
 target_link_libraries(fsi_structure_adapter PUBLIC fsi::structure_interface fsi::structure_run fsi::participant
                       fsi_fracture fsi::checkpoint)  # coupled_fracture.cpp: bodies that break (issue 9)
 add_library(fsi::structure_adapter ALIAS fsi_structure_adapter)
+# coupled_fracture.cpp repeats coupled.cpp's file-local option reader: its own unit in a unity build
+set_source_files_properties(coupled_fracture.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
