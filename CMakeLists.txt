@@ -86,6 +86,17 @@ foreach(dir protocol coupler fluid_solver structure_solver)
     add_subdirectory(${dir})
   endif()
 endforeach()
+# Cold code at -O1: the programs' main()s (command-line parsing, CLI11 is header-only), the launcher
+# and the scene reader run once per process, so -O3 buys nothing there but compile time (about a
+# fifth of these units' time; docs/flap-study.md, "First run"). No solver arithmetic lives in them.
+option(FSI_COLD_O1 "Compile the run-once code (main()s, launcher, scene reader) at -O1" ON)
+if(FSI_COLD_O1 AND NOT FSI_SANITIZE)
+  foreach(t fsi-launch fsi-coupler fsi-fluid fsi-structure fsi_scene)
+    if(TARGET ${t})
+      target_compile_options(${t} PRIVATE -O1)
+    endif()
+  endforeach()
+endif()
 set(CMAKE_UNITY_BUILD OFF)  # tests and benchmarks: one unit per file (their helpers share names)
 if(FSI_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
   add_subdirectory(tests)
