@@ -86,12 +86,12 @@ foreach(dir protocol coupler fluid_solver structure_solver)
     add_subdirectory(${dir})
   endif()
 endforeach()
-# Cold code at -O1: the programs' main()s (command-line parsing, CLI11 is header-only), the launcher
+# Cold code at -O1: the programs' main()s, their command-line parsing (CLI11), the launcher
 # and the scene reader run once per process, so -O3 buys nothing there but compile time (about a
 # fifth of these units' time; docs/flap-study.md, "First run"). No solver arithmetic lives in them.
 option(FSI_COLD_O1 "Compile the run-once code (main()s, launcher, scene reader) at -O1" ON)
 if(FSI_COLD_O1 AND NOT FSI_SANITIZE)
-  foreach(t fsi-launch fsi-coupler fsi-fluid fsi-structure fsi_scene)
+  foreach(t fsi-launch fsi-coupler fsi-fluid fsi-structure fsi_scene fsi_cli)
     if(TARGET ${t})
       target_compile_options(${t} PRIVATE -O1)
     endif()

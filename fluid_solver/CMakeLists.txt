@@ -22,4 +22,4 @@ add_subdirectory(adapter)  # the coupled participant (docs/fsi.md)
 
 # The fluid participant (standalone runs; the coupled adapter joins later).
 add_executable(fsi-fluid app/main.cpp)
-target_link_libraries(fsi-fluid PRIVATE fsi::fluid fsi::fluid_ibm fsi::scene fsi::io CLI11::CLI11 fsi::fluid_adapter)
+target_link_libraries(fsi-fluid PRIVATE fsi::fluid fsi::fluid_ibm fsi::scene fsi::io fsi::cli fsi::fluid_adapter)

@@ -23,7 +23,7 @@ add_library(fsi::structure_run ALIAS fsi_structure_run)
 
 add_subdirectory(adapter)  # the coupled participant (docs/fsi.md)
 add_executable(fsi-structure app/main.cpp)
-target_link_libraries(fsi-structure PRIVATE fsi::fracture fsi::structure_run fsi::structure fsi::scene fsi::io CLI11::CLI11
+target_link_libraries(fsi-structure PRIVATE fsi::fracture fsi::structure_run fsi::structure fsi::scene fsi::io fsi::cli
                       fsi::structure_adapter)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/beam/CMakeLists.txt)

@@ -1,2 +1,2 @@
 add_executable(fsi-coupler main.cpp)
-target_link_libraries(fsi-coupler PRIVATE fsi::coupler_core CLI11::CLI11)
+target_link_libraries(fsi-coupler PRIVATE fsi::coupler_core fsi::cli)

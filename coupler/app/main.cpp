@@ -1,7 +1,6 @@
 // fsi-coupler --scene F --out DIR [--endpoint E] [--check]
 // Binds the ROUTER on [coupling].endpoint (or --endpoint), writes DIR/coupler.endpoint, runs
 // the coupling and writes DIR/coupling.csv and DIR/coupler.summary.json (also on failure).
-#include <CLI/CLI.hpp>
 
 #include <csignal>
 #include <filesystem>
@@ -9,6 +8,7 @@
 #include <iostream>
 
 #include "checkpoint/checkpoint.hpp"
+#include "cli/cli.hpp"
 #include "core/coupler.hpp"
 #include "scene/scene.hpp"
 
@@ -34,17 +34,17 @@ void write_summary(const std::string& out, const std::string& name, nlohmann::js
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)"};
+  fsi::cli::CommandLine app{"fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)"};
   std::string scene_path, out, endpoint, name = "coupler";
   bool check = false;
   long restart = -1;
-  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
-  app.add_option("--out", out, "output directory");
-  app.add_option("--endpoint", endpoint, "endpoint to bind (overrides [coupling].endpoint)");
-  app.add_option("--name", name, "process name (for the summary file)");
-  app.add_flag("--check", check, "validate [coupling] and exit");
-  app.add_option("--restart", restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
-  CLI11_PARSE(app, argc, argv);
+  app.option("--scene", scene_path, "scene file (TOML)", true);
+  app.option("--out", out, "output directory");
+  app.option("--endpoint", endpoint, "endpoint to bind (overrides [coupling].endpoint)");
+  app.option("--name", name, "process name (for the summary file)");
+  app.flag("--check", check, "validate [coupling] and exit");
+  app.option("--restart", restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+  if (const int rc = app.parse(argc, argv); rc >= 0) return rc;
   fsi::transport::retain_freed_memory();  // no fresh pages for each window's messages (buffer_pool.hpp)
   fsi::coupler::CouplerConfig cfg;
   try {

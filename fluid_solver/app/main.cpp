@@ -1,25 +1,24 @@
 // fsi-fluid: the fluid participant. Standalone when the scene has no [coupling] (docs/conventions.md).
-#include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <filesystem>
 
+#include "cli/cli.hpp"
 #include "ibm/factory.hpp"
 #include "fsi/fluid/coupled.hpp"
 #include "fsi/fluid/run.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"fsi-fluid: incompressible Navier–Stokes (staggered grid, RK3, FFTW projection) with immersed bodies"};
+  fsi::cli::CommandLine app{"fsi-fluid: incompressible Navier–Stokes (staggered grid, RK3, FFTW projection) with immersed bodies"};
   std::string scene_path, out_dir = "out", endpoint, name = "fluid";
   bool check = false;
-  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
-  app.add_option("--out", out_dir, "output directory");
-  app.add_option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
-  app.add_option("--name", name, "participant name (file prefix of the outputs)");
-  app.add_flag("--check", check, "validate the [fluid] section and exit");
+  app.option("--scene", scene_path, "scene file (TOML)", true);
+  app.option("--out", out_dir, "output directory");
+  app.option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
+  app.option("--name", name, "participant name (file prefix of the outputs)");
+  app.flag("--check", check, "validate the [fluid] section and exit");
   long restart = -1;
-  app.add_option("--restart", restart, "coupled runs: resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
-  CLI11_PARSE(app, argc, argv);
+  app.option("--restart", restart, "coupled runs: resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+  if (const int rc = app.parse(argc, argv); rc >= 0) return rc;
 
   namespace fl = fsi::fluid;
   std::unique_ptr<fl::FluidRun> run;

@@ -1,6 +1,5 @@
 // fsi-structure: the peridynamics participant. Standalone (no [coupling]) it runs the scene's
 // [structure] table through StructureRun. Exit codes per docs/conventions.md.
-#include <CLI/CLI.hpp>
 #include <fsi/fracture/fracture_run.hpp>
 
 #include <unistd.h>
@@ -8,21 +7,22 @@
 #include <chrono>
 #include <iostream>
 
+#include "cli/cli.hpp"
 #include "fsi/structure/coupled.hpp"
 #include "fsi/structure/structure_run.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"fsi-structure: bond-based peridynamics participant"};
+  fsi::cli::CommandLine app{"fsi-structure: bond-based peridynamics participant"};
   std::string scene_path, out_dir = "out", endpoint, name = "structure";
   bool check = false;
   long restart = -1;
-  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
-  app.add_option("--restart", restart, "coupled runs: resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
-  app.add_option("--out", out_dir, "output directory");
-  app.add_option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
-  app.add_option("--name", name, "participant name");
-  app.add_flag("--check", check, "validate the [structure] table and exit");
-  CLI11_PARSE(app, argc, argv);
+  app.option("--scene", scene_path, "scene file (TOML)", true);
+  app.option("--restart", restart, "coupled runs: resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+  app.option("--out", out_dir, "output directory");
+  app.option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
+  app.option("--name", name, "participant name");
+  app.flag("--check", check, "validate the [structure] table and exit");
+  if (const int rc = app.parse(argc, argv); rc >= 0) return rc;
 
   const auto start = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
