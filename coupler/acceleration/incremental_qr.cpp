@@ -35,11 +35,19 @@ void IncrementalQR::resize(Eigen::Index rows, Eigen::Index capacity) {
 }
 
 void IncrementalQR::grow() {
-  const Eigen::Index alloc = std::min<Eigen::Index>(capacity_, std::max<Eigen::Index>(1, 2 * q_.cols()));
+  const Eigen::Index old = q_.cols();
+  const Eigen::Index alloc = std::min<Eigen::Index>(capacity_, std::max<Eigen::Index>(1, 2 * old));
+  // conservativeResize leaves the new storage uninitialised: zero it, so that a checkpoint of
+  // the whole buffers is deterministic (two runs write the same bytes).
   q_.conservativeResize(Eigen::NoChange, alloc);
+  q_.rightCols(alloc - old).setZero();
   r_.conservativeResize(alloc, alloc);
-  for (auto* v : {&s_, &s2_, &gc_, &gs_, &z_}) v->conservativeResize(alloc);
+  for (auto* v : {&s_, &s2_, &gc_, &gs_, &z_}) {
+    v->conservativeResize(alloc);
+    v->tail(alloc - old).setZero();
+  }
   sz_.conservativeResize(alloc, 2);
+  sz_.bottomRows(alloc - old).setZero();
   r_.rightCols(alloc - cols_).setZero();
   r_.bottomRows(alloc - cols_).setZero();
 }

@@ -65,6 +65,26 @@ TEST(BeamScene, ReadsTheSectionAndRefusesTypos) {
   EXPECT_NE(neg.find("t.toml:"), std::string::npos) << neg;
 }
 
+// A coupled run takes its end from the coupler: the native [structure.time] may still name
+// end_time_s (a scene shared with standalone runs), but a typo beside it is refused.
+TEST(BeamScene, CoupledDynamicSceneAcceptsEndTimeAndRefusesTyposInTime) {
+  std::string dynamic = kBase;
+  dynamic.replace(dynamic.find("analysis = \"static\""), 19, "analysis = \"dynamic\"");
+  auto read = [](const std::string& text) -> std::string {
+    try {
+      const auto s = fsi::scene::Scene::parse(text, "t.toml");
+      fsi::beam_app::read_beam_scene(s.root().sub("structure"), true);
+    } catch (const fsi::scene::SceneError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(read(dynamic + "[structure.time]\ndt_s = 1.0e-4\nend_time_s = 1.0\n"), "");
+  EXPECT_EQ(read(dynamic + "[structure.time]\ndt_s = 1.0e-4\n"), "");
+  const std::string typo = read(dynamic + "[structure.time]\ndt_s = 1.0e-4\nend_tme_s = 1.0\n");
+  EXPECT_NE(typo.find("structure.time.end_tme_s"), std::string::npos) << typo;
+}
+
 TEST(BeamApp, CheckAcceptsGoodScenesAndRefusesBadOnesWithExitCode2) {
   EXPECT_EQ(run("--check --scene " + write_scene("good.toml", kBase).string()), 0);
   EXPECT_EQ(run("--check --scene " + write_scene("bad.toml", kBase + "[structure.output]\nevery = 3\n").string() +

@@ -85,13 +85,13 @@ BeamScene read_beam_scene(const scene::Table& st, bool coupled) {
     sc.rho_inf = t->number_or("rho_inf", sc.scheme == "newmark" ? 1.0 : 0.8, Range::between(0.0, 1.0));
     if (sc.analysis == "dynamic") {
       sc.dt_s = t->number("dt_s", Range::positive());
-      if (coupled) {
-        t->finish({"end_time_s"});  // the coupler decides the windows
-      } else {
-        sc.end_time_s = t->number("end_time_s", Range::positive());
-      }
+      if (!coupled) sc.end_time_s = t->number("end_time_s", Range::positive());
     }
-    t->finish();
+    if (coupled) {
+      t->finish({"end_time_s"});  // the coupler decides the windows; end_time_s is accepted and unused
+    } else {
+      t->finish();
+    }
   } else if (sc.analysis == "dynamic") {
     st.fail("time", "missing table [structure.time] with dt_s and end_time_s (required for analysis = \"dynamic\")");
   }
