@@ -106,8 +106,9 @@ void Coupler::probe_peers() {
     auto body = wire::CreatePing(b);
     proto::Header h{"coupler", ++p->seq_out, p->input_window, p->input_iteration};
     if (!router_->send(p->identity, proto::finish(b, h, wire::Body::Ping, body.Union())))
-      failure(p->name, "lost the connection to participant '" + p->name + "': its process died or froze (no heartbeat for " +
-                           fmt(cfg_.heartbeat_timeout_s) + " s)");
+      failure(p->name, "lost the connection to participant '" + p->name +
+                           "': its connection closed (the process exited or was killed, or it answered no heartbeat for " +
+                           fmt(cfg_.heartbeat_timeout_s) + " s); its log and exit status say which");
   }
 }
 
