@@ -4,7 +4,9 @@ target_include_directories(fsi_structure_interface PUBLIC ${CMAKE_CURRENT_SOURCE
 target_link_libraries(fsi_structure_interface PUBLIC fsi::structure)
 add_library(fsi::structure_interface ALIAS fsi_structure_interface)
 
-add_library(fsi_structure_adapter coupled.cpp coupled_fracture.cpp)
+# coupled.cpp: the one loop; intact_body.cpp and coupled_fracture.cpp: the hooks of an intact body
+# and of one that breaks (body_hooks.hpp)
+add_library(fsi_structure_adapter coupled.cpp intact_body.cpp coupled_fracture.cpp)
 target_link_libraries(fsi_structure_adapter PUBLIC fsi::structure_interface fsi::structure_run fsi::participant
-                      fsi_fracture fsi::checkpoint)  # coupled_fracture.cpp: bodies that break (issue 9)
+                      fsi_fracture fsi::checkpoint)
 add_library(fsi::structure_adapter ALIAS fsi_structure_adapter)

@@ -1,20 +1,19 @@
+// The coupled peridynamics participant (fsi-structure --endpoint, docs/fsi.md §2): one loop for
+// every body, in the phases of participant.hpp's skeleton; what a kind of body adds (an intact
+// body's load hold and filter, a breaking body's cracks, fragments and re-meshing) comes in
+// through its hooks (body_hooks.hpp), as a LAMMPS fix.
 #include "fsi/structure/coupled.hpp"
 
-#include <io/periodic.hpp>
 #include <participant/participant.hpp>
 
 #include <algorithm>
-
-#include <atomic>
-#include <chrono>
 #include <cmath>
-#include <csignal>
+#include <exception>
 #include <iostream>
 #include <optional>
-#include <sstream>
 
+#include "body_hooks.hpp"
 #include "checkpoint/checkpoint.hpp"
-#include "fsi/structure/coupled_fracture.hpp"
 #include "fsi/structure/interface.hpp"
 #include "fsi/structure/structure_run.hpp"
 #include "setup.hpp"
@@ -25,454 +24,350 @@ namespace {
 
 using setup::Clock;
 using setup::since;
-using setup::fmt;
 // CPU seconds of this process (all threads, the transport's I/O thread included)
 using io::process_cpu_time_s;
 
-// [structure.coupling]: what only a coupled run needs (docs/fsi.md §2).
-struct CouplingOptions {
-  LoadHold hold = LoadHold::constant;
-  double frame_interval_s = 0;    // 0: about 20 frames over the run
-  std::string tip_watch;          // the watch point reported as `tip` (default: the first)
-  double stats_from_fraction = 0.5;  // tip statistics over the last fraction of the run
-  double max_displacement_m = 0;  // divergence guard: 0 = the body's largest extent
-  long check_every = 1;           // windows between the finiteness / stretch checks
-  double fictitious_mass_kg_m3 = 0;  // rho_a of the fictitious-mass stabilisation (Baek & Karniadakis 2012)
-  double fictitious_damping_kg_m3_s = 0;  // c_a: damps velocity changes, -c_a (v - v_k) (Baek & Karniadakis 2012)
-  double filter_length_m = 0;    // SurfaceFilter length (the fluid's h); 0: none
-  bool window_mean_velocity = true;  // write (u_{k+1} - u_k)/dt_window: filters sub-window vibrations
-  // "nodes": the interface mesh is the surface nodes (dx/2 inside the body's faces); "body_surface":
-  // each node pushed out by dx/2 along its face normal(s), onto the body's outline (a corner node
-  // onto the corner), so the fluid sees the body's true size at every lattice spacing.
-  bool body_surface = false;
-};
-
-CouplingOptions read_options(const scene::Table& s) {
+// [structure.coupling]: the keys of every body, then the body's own (docs/fsi.md §2).
+CouplingOptions read_options(const scene::Table& s, BodyHooks& hooks) {
   CouplingOptions o;
   if (auto c = s.sub_opt("coupling")) {
-    o.hold = load_hold_from_name(c->string_or("load_hold", "constant", {"constant", "linear"}));
     o.frame_interval_s = c->number_or("frame_interval_s", 0.0, scene::Range::non_negative());
     o.tip_watch = c->string_or("tip_watch", "");
-    o.stats_from_fraction = c->number_or("stats_fraction", 0.5, scene::Range{0.0, 1.0, true, false});
     o.max_displacement_m = c->number_or("max_displacement_m", 0.0, scene::Range::non_negative());
     o.check_every = c->integer_or("check_every", 1, scene::Range::at_least(1));
-    o.fictitious_mass_kg_m3 = c->number_or("fictitious_mass_kg_m3", 0.0, scene::Range::non_negative());
-    o.fictitious_damping_kg_m3_s = c->number_or("fictitious_damping_kg_m3_s", 0.0, scene::Range::non_negative());
-    o.filter_length_m = c->number_or("filter_length_m", 0.0, scene::Range::non_negative());
-    o.window_mean_velocity =
-        c->string_or("velocity", "window_mean", {"window_mean", "instantaneous"}) == "window_mean";
-    o.body_surface = c->string_or("interface", "nodes", {"nodes", "body_surface"}) == "body_surface";
+    o.window_mean_velocity = c->string_or("velocity", "window_mean", {"window_mean", "instantaneous"}) == "window_mean";
+    hooks.read_options(*c);
     c->finish();
   }
   return o;
 }
 
-// ---- checkpoint/restart (docs/reliability.md "Checkpoint/restart"): the model's state as in
-// setup.hpp, and what the coupled loop carries from one window to the next.
-using setup::load_pd_state;
-using setup::save_pd_state;
+class CoupledBody {
+ public:
+  CoupledBody(std::string scene_path, std::string out_dir, std::string endpoint, std::string name, bool check,
+              long restart_window)
+      : scene_path_(std::move(scene_path)), out_(out_dir), endpoint_(std::move(endpoint)), name_(std::move(name)),
+        check_(check), restart_window_(restart_window), fail_(summary_, std::move(out_dir), name_, check) {}
 
-struct LoopState {
-  InterfaceLoad::Saved load;
-  std::vector<double> v_prev_x, v_prev_y, bg_x, bg_y;
-  double next_frame_t = 0;
-  std::int64_t windows_done = 0, iterations_total = 0, iterations_max = 0;
-  std::vector<double> tip_t, tip_ux, tip_uy;
-  std::int64_t csv_bytes = 0;
-  std::string frames;  // the .pvd series
+  // scene -> model; -1: go on, else the exit code (a --check run ends here)
+  int read_scene() {
+    try {
+      auto scene = scene::Scene::load(scene_path_);
+      hooks_ = scene_asks_for_fracture(scene) ? make_fracture_hooks() : make_intact_body();
+      const auto st = setup::coupled_structure_table(scene.root());
+      opt_ = read_options(st, *hooks_);  // read first: read_run_config's finish() then accepts them
+      hooks_->read_scene(st);
+      cfg_ = read_run_config(st, std::filesystem::path(scene_path_).parent_path());
+      setup::require_coupled_structure(st, cfg_);
+      hooks_->adjust(st, cfg_);
+      model_ = std::make_unique<PdModel>(cfg_.pd);
+      apply_setup(*model_, cfg_, false);  // gravity joins the coupler's load (hooks)
+      const auto constrained = setup::constrained_nodes(*model_, cfg_);
+      hooks_->set_up(st, *model_, constrained);
+      constrained_ = constrained;
+      dt_s_ = setup::structure_dt(cfg_, hooks_->stable_dt_s(*model_), hooks_->stable_dt_limit());
+      setup::require_tip_watch(st, opt_.tip_watch, cfg_);
+    } catch (...) {
+      return fail_.set_up_failed(scene_path_);
+    }
+    if (check_) return 0;
+    if (endpoint_.empty()) return fail_(2, setup::missing_endpoint_message(scene_path_));
+    return -1;
+  }
+
+  // checkpoints: the policy is the coupler's [coupling] checkpoint_every; a restart loads the
+  // model's state now (a checkpoint of another model is refused before the coupling starts)
+  int read_restart() {
+    try {
+      resumed_ = setup::open_restart<LoopRecord>(scene_path_, out_.string(), name_, restart_window_, *model_, policy_,
+                                                 scene_hash_, [&](checkpoint::Reader& r) { return hooks_->restore(r, *model_); });
+    } catch (const checkpoint::CheckpointError& e) {
+      return fail_(2, std::string("cannot restart: ") + e.what());
+    } catch (const std::invalid_argument& e) {
+      return fail_(2, std::string("cannot restart: ") + e.what());
+    }
+    return -1;
+  }
+
+  // the Hello: the wetted interface; the coupler's window must be N steps of dt_s
+  void initialize() {
+    setup::install_stop_signals();
+    std::filesystem::create_directories(out_);
+    hooks_->initialize(*model_, constrained_, resumed_.has_value());
+    p_ = setup::make_participant(name_, endpoint_, dt_s_, cfg_);
+    announce_interface();
+    p_->initialize();
+    if (resumed_) p_->resume_at(unsigned(restart_window_));
+    setup::require_window(*p_, dt_s_);
+    N_ = p_->substeps();
+    window_s_ = p_->window_length();
+    t_end_ = window_s_ * p_->windows();
+    frame_dt_ = opt_.frame_interval_s > 0 ? opt_.frame_interval_s : t_end_ / 20.0;
+  }
+
+  // the state the first window starts from: the checkpoint's, or the initial one
+  void start_up() {
+    PdModel& m = *model_;
+    hooks_->start(m, {cfg_, opt_, out_, name_, window_s_, resumed_.has_value()});
+    pvd_ = io::PvdSeries(out_, name_);
+    loop_.next_frame_t = frame_dt_;
+    if (resumed_) {
+      loop_ = *resumed_;
+      pvd_.resume(loop_.frames);
+      summary_.data["restarted_from_window"] = restart_window_;
+      std::cerr << name_ << ": resuming at window " << restart_window_ << " (t = " << m.time_s() << " s"
+                << hooks_->resume_note() << ")\n";
+      // where the uninterrupted run re-announced after its checkpoint
+      if (hooks_->remesh(m, *p_)) announce_interface();
+    } else {
+      write_frame();
+    }
+  }
+
+  void run_windows() {
+    PdModel& m = *model_;
+    fsi::Participant& p = *p_;
+    io::Progress progress(name_ + ": ", t_end_);
+    const auto t_coupled = Clock::now();
+    while (ongoing()) {
+      if (p.requires_writing_checkpoint()) iterate_ = m.save_state();
+      if (step_in_window_ == 0) read_load();
+      const double dt = std::min(dt_s_, p.max_time_step());
+      const auto t0 = Clock::now();
+      hooks_->step(m, dt, double(step_in_window_ + 1) / double(N_));
+      compute_s_ += since(t0);
+      const bool window_end = ++step_in_window_ == N_;
+      if (window_end) write_motion();
+      const unsigned window = p.window(), iteration = p.iteration();
+      advance(dt, window_end);
+      if (!window_end) continue;
+      step_in_window_ = 0;
+      if (p.requires_reading_checkpoint()) {  // implicit: the window is repeated
+        m.restore_state(iterate_);
+        hooks_->on_window_repeated();
+        continue;
+      }
+      accept_window(window, iteration);
+      progress.update(m.time_s(), loop_.windows_done);
+    }
+    coupled_wall_s_ = since(t_coupled);
+    adapter_s_ = std::max(0.0, coupled_wall_s_ - compute_s_ - output_s_ - coupling_calls_s_);
+    progress.finish(m.time_s(), loop_.windows_done);
+  }
+
+  void finish() {
+    if (policy_.enabled() && p_->window() < p_->windows()) save_checkpoint(p_->window());  // the coupler's checkpoint stop
+    p_->finalize();
+    if (hooks_->final_frame_due(pvd_, model_->time_s())) write_frame();
+    write_summary();
+  }
+
+  // inside `catch (...)`: the coupler told, the exit code of docs/conventions.md
+  int fail() { return setup::loop_failure(p_.get(), summary_.data, long(loop_.windows_done), fail_); }
+
+ private:
+  // the coupling calls that wait for and exchange messages: neither compute nor adapter work.
+  // Mid-window the call only checks the state (the input is there): timing it would cost more
+  // than the call (getrusage is a system call, ~4 µs, twice per sub-step) and would put that
+  // cost into the communication share (docs/fsi.md §5)
+  bool ongoing() {
+    if (step_in_window_ != 0) return p_->coupling_ongoing();
+    const auto t = Clock::now();
+    const double c = process_cpu_time_s();
+    const bool on = p_->coupling_ongoing();
+    coupling_calls_s_ += since(t);
+    coupling_cpu_s_ += process_cpu_time_s() - c;
+    return on;
+  }
+  void advance(double dt, bool window_end) {  // at a window's end: sends its output, waits for the next input
+    if (!window_end) return p_->advance(dt);
+    const auto t = Clock::now();
+    const double c = process_cpu_time_s();
+    p_->advance(dt);
+    coupling_calls_s_ += since(t);
+    coupling_cpu_s_ += process_cpu_time_s() - c;
+  }
+
+  // the interface mesh (reference positions, node volumes) in the Hello or a MeshUpdate
+  void announce_interface() {
+    const auto& iface = hooks_->interface();
+    const std::size_t n = iface.size();
+    std::vector<fsi::Vec2> points(n);
+    std::vector<double> volumes(n);
+    const auto xy = interface_points(*model_, iface, hooks_->body_surface());  // [structure.coupling] interface
+    for (std::size_t k = 0; k < n; ++k) {
+      points[k] = {xy[2 * k], xy[2 * k + 1]};
+      volumes[k] = model_->node_volume_m3(iface[k]);
+    }
+    p_->set_mesh(points, volumes);  // after initialize(): a MeshUpdate; the coupler re-sends this window's input on it
+    ux_.resize(n), uy_.resize(n), vx_.resize(n), vy_.resize(n), ux_start_.resize(n), uy_start_.resize(n);
+    wu_.resize(n), wv_.resize(n), uv_raw_.resize(2 * n), uv_f_.resize(2 * n);
+  }
+
+  // body-force densities (N/m^3), converted and mapped by the coupler; the window's start
+  void read_load() {
+    const auto& iface = hooks_->interface();
+    const auto b = p_->read(fsi::fields::body_force_density);
+    if (b.size() != iface.size())
+      throw CouplingError("read " + std::to_string(b.size()) + " body forces for " + std::to_string(iface.size()) +
+                          " interface nodes");
+    hooks_->read_load(*model_, b);
+    model_->displacement(iface, ux_start_, uy_start_);
+  }
+
+  // the interface's displacements and velocities at the window's end
+  void write_motion() {
+    const auto& iface = hooks_->interface();
+    const std::size_t n = iface.size();
+    model_->displacement(iface, ux_, uy_);
+    if (opt_.window_mean_velocity) {
+      // the velocity the markers move with over the window, (u_{k+1} - u_k) / dt_window: the fluid
+      // cannot resolve the structure's vibrations within a window (seed §4), so they are filtered
+      for (std::size_t k = 0; k < n; ++k) vx_[k] = (ux_[k] - ux_start_[k]) / window_s_, vy_[k] = (uy_[k] - uy_start_[k]) / window_s_;
+    } else {
+      model_->velocity(iface, vx_, vy_);
+    }
+    smoothed(ux_, uy_, wu_);
+    smoothed(vx_, vy_, wv_);
+    p_->write(fsi::fields::displacements, wu_);
+    p_->write(fsi::fields::velocities, wv_);
+  }
+  void smoothed(const std::vector<double>& x, const std::vector<double>& y, std::vector<fsi::Vec2>& out) {
+    for (std::size_t k = 0; k < x.size(); ++k) uv_raw_[2 * k] = x[k], uv_raw_[2 * k + 1] = y[k];
+    hooks_->smooth(uv_raw_, uv_f_);
+    for (std::size_t k = 0; k < x.size(); ++k) out[k] = {uv_f_[2 * k], uv_f_[2 * k + 1]};
+  }
+
+  void accept_window(unsigned window, unsigned iteration) {
+    PdModel& m = *model_;
+    const auto t1 = Clock::now();
+    ++loop_.windows_done;
+    loop_.iterations_total += iteration + 1;
+    loop_.iterations_max = std::max<std::int64_t>(loop_.iterations_max, iteration + 1);
+    hooks_->after_window(m, {window, iteration + 1, long(loop_.windows_done), ux_, uy_});
+    output_s_ += since(t1);
+    if (m.time_s() >= loop_.next_frame_t - 1e-9 * window_s_) {
+      write_frame();
+      while (loop_.next_frame_t <= m.time_s() + 1e-9 * window_s_) loop_.next_frame_t += frame_dt_;
+    }
+    if (policy_.due(p_->window(), p_->windows()) && p_->coupling_ongoing()) save_checkpoint(p_->window());
+    if (hooks_->remesh(m, *p_)) announce_interface();
+  }
+
+  void write_frame() {
+    const auto t0 = Clock::now();
+    const PdModel& m = *model_;
+    const int nn = m.num_nodes();
+    std::vector<double> xy(2 * nn), u(2 * nn), v(2 * nn), scratch;
+    for (int i = 0; i < nn; ++i) {  // deformed configuration, displacement and velocity as arrays
+      u[2 * i] = m.ux(i), u[2 * i + 1] = m.uy(i);
+      v[2 * i] = m.vx(i), v[2 * i + 1] = m.vy(i);
+      xy[2 * i] = m.ref_x(i) + u[2 * i], xy[2 * i + 1] = m.ref_y(i) + u[2 * i + 1];
+    }
+    const auto d = m.damage();
+    std::vector<io::VtkArray> fields{{"displacement_m", 2, u}, {"velocity_m_s", 2, v}, {"damage", 1, d}};
+    hooks_->frame_fields(m, scratch, fields);
+    auto path = pvd_.next_frame(".vtp");
+    io::write_vtp(path, xy, fields, m.time_s());
+    pvd_.add(path, m.time_s());
+    output_s_ += since(t0);
+  }
+
+  void save_checkpoint(unsigned window) {
+    const auto t0 = Clock::now();
+    checkpoint::Writer w;
+    setup::save_pd_state(w, model_->save_state());
+    loop_.frames = pvd_.entries_text();
+    hooks_->save(w, *model_, loop_);
+    checkpoint::Header h;
+    h.scene_hash = scene_hash_, h.window = window, h.time = model_->time_s(), h.name = name_;
+    checkpoint::write(checkpoint::file_name(out_, name_, window), h, w);
+    checkpoint::prune(out_, name_);
+    output_s_ += since(t0);
+  }
+
+  void write_summary() {
+    const PdModel& m = *model_;
+    auto& sd = summary_.data;
+    sd["solver"] = "peridynamics";
+    sd["coupled"] = true;
+    sd["nodes"] = m.num_nodes();
+    sd["bonds"] = m.num_bonds();
+    sd["spacing_m"] = m.dx_m();
+    sd["dt_s"] = dt_s_;
+    sd["velocity"] = opt_.window_mean_velocity ? "window_mean" : "instantaneous";
+    sd["steps"] = m.steps();
+    sd["time_s"] = m.time_s();
+    sd["windows"] = loop_.windows_done;
+    sd["timing"] = {{"compute_s", compute_s_},
+                    {"output_s", output_s_},
+                    {"adapter_s", adapter_s_},
+                    {"coupling_cpu_s", coupling_cpu_s_},  // CPU inside the coupling calls (waits, messages)
+                    {"wait_s", p_->wait_time_s()},
+                    {"exchange_s", p_->exchange_time_s()},
+                    {"coupled_wall_s", coupled_wall_s_},
+                    {"ns_per_bond_step", m.steps() > 0 ? 1e9 * compute_s_ / (double(m.steps()) * double(m.num_bonds())) : 0.0}};
+    // iterations per window as this participant saw them (the coupler's headline has the same figures)
+    const auto windows = loop_.windows_done;
+    sd["coupling_iterations_mean"] = windows > 0 ? double(loop_.iterations_total) / double(windows) : 0.0;
+    sd["coupling_iterations_max"] = loop_.iterations_max;
+    auto& h = summary_.headline();
+    h = nlohmann::json::object();
+    h["max_damage"] = [&] {
+      const auto d = m.damage();
+      return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
+    }();
+    hooks_->summarize(m, cfg_, sd, h);
+    summary_.write(out_.string(), name_, "ok", "", fail_.elapsed_s());
+  }
+
+  const std::string scene_path_;
+  const std::filesystem::path out_;
+  const std::string endpoint_, name_;
+  const bool check_;
+  const long restart_window_;
+  io::PartSummary summary_;
+  setup::Failure fail_;
+  // scene
+  std::unique_ptr<BodyHooks> hooks_;
+  CouplingOptions opt_;
+  RunConfig cfg_;
+  std::unique_ptr<PdModel> model_;
+  std::vector<int> constrained_;
+  double dt_s_ = 0;
+  // restart
+  checkpoint::Policy policy_;
+  std::uint64_t scene_hash_ = 0;
+  std::optional<LoopRecord> resumed_;
+  // the coupling
+  std::unique_ptr<fsi::Participant> p_;
+  unsigned N_ = 1;
+  double window_s_ = 0, t_end_ = 0, frame_dt_ = 0;
+  io::PvdSeries pvd_;
+  LoopRecord loop_;
+  PdState iterate_;  // the implicit iteration's checkpoint (the window's start)
+  unsigned step_in_window_ = 0;
+  std::vector<double> ux_, uy_, vx_, vy_, ux_start_, uy_start_, uv_raw_, uv_f_;
+  std::vector<fsi::Vec2> wu_, wv_;
+  double compute_s_ = 0, output_s_ = 0, coupled_wall_s_ = 0, adapter_s_ = 0, coupling_cpu_s_ = 0, coupling_calls_s_ = 0;
 };
-
-void save_loop(checkpoint::Writer& w, const LoopState& s) {
-  w.numbers("load.prev", s.load.prev), w.numbers("load.next", s.load.next);
-  w.numbers("load.bg_x", s.load.bg_x), w.numbers("load.bg_y", s.load.bg_y);
-  w.integer("load.have_prev", s.load.have_prev);
-  w.numbers("v_prev_x", s.v_prev_x), w.numbers("v_prev_y", s.v_prev_y), w.numbers("bg_x", s.bg_x), w.numbers("bg_y", s.bg_y);
-  w.number("next_frame_t", s.next_frame_t);
-  w.integer("windows_done", s.windows_done), w.integer("iterations_total", s.iterations_total);
-  w.integer("iterations_max", s.iterations_max);
-  w.numbers("tip_t", s.tip_t), w.numbers("tip_ux", s.tip_ux), w.numbers("tip_uy", s.tip_uy);
-  w.integer("csv_bytes", s.csv_bytes);
-  w.text("frames", s.frames);
-}
-
-LoopState load_loop(checkpoint::Reader& r, std::size_t n_iface, std::size_t n_nodes) {
-  LoopState s;
-  s.load.prev = r.numbers("load.prev", 2 * n_iface), s.load.next = r.numbers("load.next", 2 * n_iface);
-  s.load.bg_x = r.numbers("load.bg_x"), s.load.bg_y = r.numbers("load.bg_y");
-  s.load.have_prev = r.integer("load.have_prev") != 0;
-  s.v_prev_x = r.numbers("v_prev_x", n_nodes), s.v_prev_y = r.numbers("v_prev_y", n_nodes);
-  s.bg_x = r.numbers("bg_x", n_nodes), s.bg_y = r.numbers("bg_y", n_nodes);
-  s.next_frame_t = r.number("next_frame_t");
-  s.windows_done = r.integer("windows_done"), s.iterations_total = r.integer("iterations_total");
-  s.iterations_max = r.integer("iterations_max");
-  s.tip_t = r.numbers("tip_t");
-  s.tip_ux = r.numbers("tip_ux", s.tip_t.size()), s.tip_uy = r.numbers("tip_uy", s.tip_t.size());
-  s.csv_bytes = r.integer("csv_bytes");
-  s.frames = r.text("frames");
-  r.finish();
-  return s;
-}
 
 }  // namespace
 
 int main_coupled(const std::string& scene_path, const std::string& out_dir, const std::string& endpoint,
                  const std::string& name, bool check, long restart_window) {
-  // A body that breaks has its own loop: its interface changes with the cracks.
-  bool fracture = false;
+  CoupledBody body(scene_path, out_dir, endpoint, name, check, restart_window);
+  if (const int code = body.read_scene(); code >= 0) return code;  // scene (--check ends here)
+  if (const int code = body.read_restart(); code >= 0) return code;     // restart
   try {
-    fracture = is_coupled_fracture_scene(scene_path);
-  } catch (const std::exception&) {  // an unreadable scene is reported below
-  }
-  if (fracture) return main_coupled_fracture(scene_path, out_dir, endpoint, name, check, restart_window);
-  io::PartSummary summary;
-  const setup::Failure fail(summary, out_dir, name, check);
-
-  // ---- scene -> model ---------------------------------------------------------------------
-  RunConfig cfg;
-  CouplingOptions opt;
-  std::unique_ptr<PdModel> model;
-  std::vector<int> constrained, iface;
-  double dt_s = 0;
-  double gravity_N_m3[2] = {0, 0};
-  try {
-    auto scene = scene::Scene::load(scene_path);
-    const auto st = setup::coupled_structure_table(scene.root());
-    opt = read_options(st);  // read first: read_run_config's finish() then accepts [structure.coupling]
-    cfg = read_run_config(st, std::filesystem::path(scene_path).parent_path());
-    setup::require_coupled_structure(st, cfg);
-    // Fictitious mass (Baek & Karniadakis 2012, eq. 9 in explicit form): the inertia carries
-    // rho_s + rho_a, and rho_a times the previous window's acceleration is added back as a load,
-    //   (rho_s + rho_a) u_tt = f_int + b - c_d u_t + rho_a (v_k - v_{k-1}) / dt_window,
-    // which leaves every equilibrium and slow motion unchanged and damps the window-to-window
-    // added-mass oscillation of explicit coupling.
-    // Fictitious damping likewise: the damping carries c_d + c_a and c_a v_k (the velocity at the
-    // window's start) is added back, so the term is -c_d u_t - c_a (u_t - v_k): changes of the
-    // velocity within a window are damped, a steady motion is not.
-    // Gravity b = ρ_s g with the body's own density (not the fictitious mass), added to the
-    // coupler's load on every node (InterfaceLoad::set_uniform_load).
-    gravity_N_m3[0] = cfg.pd.density_kg_m3 * cfg.gravity_m_s2[0];
-    gravity_N_m3[1] = cfg.pd.density_kg_m3 * cfg.gravity_m_s2[1];
-    cfg.pd.density_kg_m3 += opt.fictitious_mass_kg_m3;
-    cfg.pd.damping_kg_m3_s += opt.fictitious_damping_kg_m3_s;
-    model = std::make_unique<PdModel>(cfg.pd);
-    apply_setup(*model, cfg, false);
-    constrained = setup::constrained_nodes(*model, cfg);
-    iface = ordered_interface(*model, constrained);
-    if (iface.empty()) st.fail("geometry", "the body has no unconstrained surface node to couple");
-    dt_s = setup::structure_dt(cfg, model->stable_dt());
-    setup::require_tip_watch(st, opt.tip_watch, cfg);
+    body.initialize();  // Hello with the wetted interface
+    body.start_up();    // the checkpoint's state or the initial one
+    body.run_windows();
+    body.finish();
+    return 0;
   } catch (...) {
-    return fail.set_up_failed(scene_path);
+    return body.fail();
   }
-  if (check) return 0;
-  if (endpoint.empty()) return fail(2, setup::missing_endpoint_message(scene_path));
-  // checkpoints: the policy is the coupler's [coupling] checkpoint_every; a restart loads the
-  // model's state now (a checkpoint of another model is refused before the coupling starts)
-  checkpoint::Policy policy;
-  std::uint64_t scene_hash = 0;
-  std::optional<LoopState> resumed;
-  try {
-    resumed = setup::open_restart<LoopState>(scene_path, out_dir, name, restart_window, *model, policy, scene_hash,
-                                             [&](checkpoint::Reader& r) { return load_loop(r, iface.size(), std::size_t(model->num_nodes())); });
-  } catch (const checkpoint::CheckpointError& e) {
-    return fail(2, std::string("cannot restart: ") + e.what());
-  }
-
-  setup::install_stop_signals();
-  PdModel& m = *model;
-  const std::filesystem::path out(out_dir);
-  std::filesystem::create_directories(out);
-  const std::size_t n = iface.size();
-
-  // watch points: the tip (point A) first
-  std::vector<std::string> cols{"t_s", "window", "iterations"};
-  const auto watch = setup::watch_points(m, cfg, opt.tip_watch, cols);
-  const auto& watches = watch.specs;
-  const auto& watch_nodes = watch.nodes;
-  for (const char* c : {"load_x_N", "load_y_N", "kinetic_energy_J", "max_displacement_m", "max_displacement_at_x_m",
-                        "max_displacement_at_y_m"})
-    cols.push_back(c);
-
-  std::unique_ptr<fsi::Participant> participant;
-  auto& sd = summary.data;
-  double compute_s = 0, output_s = 0, coupled_wall_s = 0, adapter_s = 0, coupling_cpu_s = 0;
-  long windows_done = 0, iterations_total = 0;
-  unsigned iterations_max = 0;
-  std::vector<double> tip_t, tip_ux, tip_uy;
-  try {
-    participant = setup::make_participant(name, endpoint, dt_s, cfg);
-    fsi::Participant& p = *participant;
-    std::vector<fsi::Vec2> points(n);
-    std::vector<double> volumes(n);
-    const auto xy = interface_points(m, iface, opt.body_surface);  // [structure.coupling] interface
-    for (std::size_t k = 0; k < n; ++k) {
-      points[k] = {xy[2 * k], xy[2 * k + 1]};
-      volumes[k] = m.node_volume_m3(iface[k]);
-    }
-    p.set_mesh(points, volumes);
-    p.initialize();
-    if (resumed) p.resume_at(unsigned(restart_window));
-    setup::require_window(p, dt_s);
-    const unsigned N = p.substeps();
-    const double window_s = p.window_length();
-    const double t_end = window_s * p.windows();
-    // the body's extent: the divergence guard's default
-    const double max_disp = opt.max_displacement_m > 0 ? opt.max_displacement_m : setup::body_extent(m);
-    const double frame_dt = opt.frame_interval_s > 0 ? opt.frame_interval_s : t_end / 20.0;
-
-    io::CsvWriter csv = resumed ? io::CsvWriter::resume(out / (name + "_watch.csv"), cols, std::uint64_t(resumed->csv_bytes))
-                                : io::CsvWriter(out / (name + "_watch.csv"), cols);
-    std::vector<double> row(cols.size());
-    io::PvdSeries pvd(out, name);
-    if (resumed) pvd.resume(resumed->frames);
-    auto write_frame = [&] {
-      const auto t0 = Clock::now();
-      const int nn = m.num_nodes();
-      std::vector<double> xy(2 * nn), u(2 * nn), v(2 * nn);
-      for (int i = 0; i < nn; ++i) {  // deformed configuration, displacement and velocity as arrays
-        u[2 * i] = m.ux(i), u[2 * i + 1] = m.uy(i);
-        v[2 * i] = m.vx(i), v[2 * i + 1] = m.vy(i);
-        xy[2 * i] = m.ref_x(i) + u[2 * i], xy[2 * i + 1] = m.ref_y(i) + u[2 * i + 1];
-      }
-      const auto d = m.damage();
-      auto path = pvd.next_frame(".vtp");
-      io::write_vtp(path, xy, {{"displacement_m", 2, u}, {"velocity_m_s", 2, v}, {"damage", 1, d}}, m.time_s());
-      pvd.add(path, m.time_s());
-      output_s += since(t0);
-    };
-    std::vector<double> ux(n), uy(n), vx(n), vy(n), ux_start(n, 0.0), uy_start(n, 0.0);
-    m.displacement(iface, ux_start, uy_start);
-    std::vector<fsi::Vec2> wu(n), wv(n), b_in(n);
-    InterfaceLoad load(iface, opt.hold);
-    load.set_uniform_load(gravity_N_m3[0], gravity_N_m3[1]);  // gravity: applied = fluid load + ρ_s g
-    const SurfaceFilter filter(m, iface, opt.filter_length_m);
-    std::vector<double> b_raw(2 * n), b_f(2 * n), uv_raw(2 * n), uv_f(2 * n);
-    const int nn = m.num_nodes();
-    std::vector<int> all_nodes(nn);
-    for (int k = 0; k < nn; ++k) all_nodes[k] = k;
-    std::vector<double> v_prev_x(nn, 0.0), v_prev_y(nn, 0.0), v_now_x(nn), v_now_y(nn), bg_x(nn, 0.0), bg_y(nn, 0.0);
-    const double rho_a = opt.fictitious_mass_kg_m3, c_a = opt.fictitious_damping_kg_m3_s;
-    if (rho_a > 0 || c_a > 0) load.set_background(bg_x, bg_y);
-    PdState checkpoint;
-    std::vector<double> load_checkpoint;
-    double next_frame_t = frame_dt;
-    if (resumed) {
-      load.restore(resumed->load);
-      v_prev_x = resumed->v_prev_x, v_prev_y = resumed->v_prev_y, bg_x = resumed->bg_x, bg_y = resumed->bg_y;
-      if (rho_a > 0 || c_a > 0) load.set_background(bg_x, bg_y);
-      next_frame_t = resumed->next_frame_t;
-      windows_done = resumed->windows_done, iterations_total = resumed->iterations_total;
-      iterations_max = unsigned(resumed->iterations_max);
-      tip_t = resumed->tip_t, tip_ux = resumed->tip_ux, tip_uy = resumed->tip_uy;
-      sd["restarted_from_window"] = restart_window;
-      std::cerr << name << ": resuming at window " << restart_window << " (t = " << m.time_s() << " s)\n";
-    } else {
-      write_frame();
-    }
-    auto save_checkpoint = [&](unsigned window) {
-      const auto t0 = Clock::now();
-      checkpoint::Writer w;
-      save_pd_state(w, m.save_state());
-      save_loop(w, {load.saved(), v_prev_x, v_prev_y, bg_x, bg_y, next_frame_t, windows_done, iterations_total, iterations_max,
-                    tip_t, tip_ux, tip_uy, std::int64_t(csv.bytes()), pvd.entries_text()});
-      checkpoint::Header h;
-      h.scene_hash = scene_hash, h.window = window, h.time = m.time_s(), h.name = name;
-      checkpoint::write(checkpoint::file_name(out, name, window), h, w);
-      checkpoint::prune(out, name);
-      output_s += since(t0);
-    };
-    unsigned step_in_window = 0;
-    io::Progress progress(name + ": ", t_end);
-    const auto t_coupled = Clock::now();
-    // time inside the coupling calls that wait for and exchange messages; the rest of the loop
-    // that is neither compute nor output is adapter work (checkpoints, loads, interface motion)
-    double coupling_calls_s = 0;
-    auto ongoing = [&] {
-      // mid-window the call only checks the state (the input is there): timing it would cost
-      // more than the call (getrusage is a system call, ~4 µs, twice per sub-step)
-      // and would put that cost into the communication share (docs/fsi.md §5)
-      if (step_in_window != 0) return p.coupling_ongoing();
-      const auto t = Clock::now();
-      const double c = process_cpu_time_s();
-      const bool on = p.coupling_ongoing();
-      coupling_calls_s += since(t);
-      coupling_cpu_s += process_cpu_time_s() - c;
-      return on;
-    };
-    while (ongoing()) {
-      if (p.requires_writing_checkpoint()) checkpoint = m.save_state();
-      if (step_in_window == 0) {
-        const auto b = p.read(fsi::fields::body_force_density);  // N/m^3, converted and mapped by the coupler
-        if (b.size() != n)
-          throw CouplingError("read " + std::to_string(b.size()) + " body forces for " + std::to_string(n) + " interface nodes");
-        std::copy_n(reinterpret_cast<const double*>(b.data()), 2 * n, b_raw.begin());
-        filter.spread_loads(m, iface, b_raw, b_f);
-        load.set_window_load(b_f);
-      }
-      const double dt = std::min(dt_s, p.max_time_step());
-      const auto t0 = Clock::now();
-      load.apply(m, double(step_in_window + 1) / double(N));
-      m.step(dt);  // seed eq. 2.10 with the damping of eq. 5.1
-      compute_s += since(t0);
-      ++step_in_window;
-      const bool window_end = step_in_window == N;
-      if (window_end) {
-        m.displacement(iface, ux, uy);
-        if (opt.window_mean_velocity) {
-          // the velocity the markers move with over the window, (u_{k+1} - u_k) / dt_window: the fluid
-          // cannot resolve the structure's vibrations within a window (seed §4), so they are filtered
-          for (std::size_t k = 0; k < n; ++k) vx[k] = (ux[k] - ux_start[k]) / window_s, vy[k] = (uy[k] - uy_start[k]) / window_s;
-        } else {
-          m.velocity(iface, vx, vy);
-        }
-        for (std::size_t k = 0; k < n; ++k) uv_raw[2 * k] = ux[k], uv_raw[2 * k + 1] = uy[k];
-        filter.smooth(uv_raw, uv_f);
-        for (std::size_t k = 0; k < n; ++k) wu[k] = {uv_f[2 * k], uv_f[2 * k + 1]};
-        for (std::size_t k = 0; k < n; ++k) uv_raw[2 * k] = vx[k], uv_raw[2 * k + 1] = vy[k];
-        filter.smooth(uv_raw, uv_f);
-        for (std::size_t k = 0; k < n; ++k) wv[k] = {uv_f[2 * k], uv_f[2 * k + 1]};
-        p.write(fsi::fields::displacements, wu);
-        p.write(fsi::fields::velocities, wv);
-      }
-      const unsigned window = p.window(), iteration = p.iteration();
-      if (window_end) {
-        const auto t_adv = Clock::now();
-        const double c_adv = process_cpu_time_s();
-        p.advance(dt);  // sends the window's output, waits for the next input
-        coupling_calls_s += since(t_adv);
-        coupling_cpu_s += process_cpu_time_s() - c_adv;
-      } else {
-        p.advance(dt);
-      }
-      if (!window_end) continue;
-      step_in_window = 0;
-      if (p.requires_reading_checkpoint()) {  // implicit: the window is repeated
-        m.restore_state(checkpoint);
-        continue;
-      }
-      ux_start = ux, uy_start = uy;
-      // ---- the window is accepted ----
-      const auto t1 = Clock::now();
-      const auto F = load.total_force_N(m);
-      load.accept_window();
-      if (rho_a > 0 || c_a > 0) {  // the next window's fictitious loads: rho_a (v_k - v_{k-1}) / dt_window + c_a v_k
-        m.velocity(all_nodes, v_now_x, v_now_y);
-        for (int k = 0; k < nn; ++k) {
-          bg_x[k] = rho_a * (v_now_x[k] - v_prev_x[k]) / window_s + c_a * v_now_x[k];
-          bg_y[k] = rho_a * (v_now_y[k] - v_prev_y[k]) / window_s + c_a * v_now_y[k];
-        }
-        std::swap(v_prev_x, v_now_x), std::swap(v_prev_y, v_now_y);
-        load.set_background(bg_x, bg_y);
-      }
-      ++windows_done;
-      iterations_total += iteration + 1;
-      iterations_max = std::max(iterations_max, iteration + 1);
-      double umax = 0;
-      std::size_t kmax = 0;
-      for (std::size_t k = 0; k < n; ++k)
-        if (const double u = std::hypot(ux[k], uy[k]); u > umax) umax = u, kmax = k;
-      if (windows_done % opt.check_every == 0 || !std::isfinite(umax)) m.check_finite(cfg.max_stretch);
-      if (umax > max_disp)
-        throw NumericalFailure("the coupled solution diverged in window " + std::to_string(window) + " (t = " +
-                               fmt(m.time_s()) + " s): interface displacement " + fmt(umax) + " m exceeds " +
-                               fmt(max_disp) + " m ([structure.coupling] max_displacement_m). Explicit coupling is "
-                               "unstable when the structure is light against the fluid it moves (added-mass effect): "
-                               "use an implicit scheme, more damping, or a denser structure");
-      std::size_t c = 0;
-      row[c++] = m.time_s();
-      row[c++] = window;
-      row[c++] = iteration + 1;
-      for (int wn : watch_nodes) row[c++] = m.ux(wn), row[c++] = m.uy(wn);
-      row[c++] = F[0];
-      row[c++] = F[1];
-      row[c++] = m.kinetic_energy_J();
-      row[c++] = umax;
-      row[c++] = m.ref_x(iface[kmax]);
-      row[c++] = m.ref_y(iface[kmax]);
-      csv.row(row);
-      if (!watch_nodes.empty()) {
-        tip_t.push_back(m.time_s());
-        tip_ux.push_back(m.ux(watch_nodes[0]));
-        tip_uy.push_back(m.uy(watch_nodes[0]));
-      }
-      output_s += since(t1);
-      if (m.time_s() >= next_frame_t - 1e-9 * window_s) {
-        write_frame();
-        while (next_frame_t <= m.time_s() + 1e-9 * window_s) next_frame_t += frame_dt;
-      }
-      progress.update(m.time_s(), windows_done);
-      if (policy.due(p.window(), p.windows()) && p.coupling_ongoing()) save_checkpoint(p.window());
-    }
-    coupled_wall_s = since(t_coupled);
-    adapter_s = std::max(0.0, coupled_wall_s - compute_s - output_s - coupling_calls_s);
-    progress.finish(m.time_s(), windows_done);
-    if (policy.enabled() && p.window() < p.windows()) save_checkpoint(p.window());  // the coupler's checkpoint stop
-    p.finalize();
-    if (pvd.frames() == 0 || tip_t.empty() || tip_t.back() != m.time_s()) write_frame();
-  } catch (...) {
-    return setup::loop_failure(participant.get(), sd, windows_done, fail);
-  }
-
-  // ---- summary ------------------------------------------------------------------------------
-  sd["solver"] = "peridynamics";
-  sd["coupled"] = true;
-  sd["nodes"] = m.num_nodes();
-  sd["bonds"] = m.num_bonds();
-  sd["interface_nodes"] = n;
-  sd["spacing_m"] = m.dx_m();
-  sd["dt_s"] = dt_s;
-  sd["dt_stable_s"] = m.stable_dt();
-  sd["damping_kg_m3_s"] = cfg.pd.damping_kg_m3_s - opt.fictitious_damping_kg_m3_s;
-  sd["fictitious_damping_kg_m3_s"] = opt.fictitious_damping_kg_m3_s;
-  sd["fictitious_mass_kg_m3"] = opt.fictitious_mass_kg_m3;
-  sd["density_kg_m3"] = cfg.pd.density_kg_m3 - opt.fictitious_mass_kg_m3;
-  sd["load_hold"] = opt.hold == LoadHold::linear ? "linear" : "constant";
-  sd["velocity"] = opt.window_mean_velocity ? "window_mean" : "instantaneous";
-  sd["steps"] = m.steps();
-  sd["time_s"] = m.time_s();
-  sd["windows"] = windows_done;
-  sd["timing"] = {{"compute_s", compute_s},
-                  {"output_s", output_s},
-                  {"adapter_s", adapter_s},
-                  {"coupling_cpu_s", coupling_cpu_s},  // CPU inside the coupling calls (waits, messages)
-                  {"wait_s", participant->wait_time_s()},
-                  {"exchange_s", participant->exchange_time_s()},
-                  {"coupled_wall_s", coupled_wall_s},
-                  {"ns_per_bond_step", m.steps() > 0 ? 1e9 * compute_s / (double(m.steps()) * double(m.num_bonds())) : 0.0}};
-  auto& h = summary.headline();
-  h = nlohmann::json::object();
-  // iterations per window as this participant saw them (the coupler's headline has the same figures)
-  sd["coupling_iterations_mean"] = windows_done > 0 ? double(iterations_total) / double(windows_done) : 0.0;
-  sd["coupling_iterations_max"] = iterations_max;
-  h["max_damage"] = [&] {
-    const auto d = m.damage();
-    return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
-  }();
-  if (!tip_t.empty()) {
-    const double t_from = tip_t.back() * (1.0 - opt.stats_from_fraction);
-    const SeriesStats sx = series_stats(tip_t, tip_ux, t_from), sy = series_stats(tip_t, tip_uy, t_from);
-    nlohmann::json tip = {{"watch", watches[0].name},
-                          {"point_m", {m.ref_x(watch_nodes[0]), m.ref_y(watch_nodes[0])}},
-                          {"final", sx.final},
-                          {"mean", sx.mean},
-                          {"amplitude", sx.amplitude},
-                          {"frequency_hz", sx.frequency_hz},  // 0: no oscillation, or a ripple below the threshold
-                          {"frequency_threshold", "0 Hz (none) when the amplitude is below 0.5 % of |mean|"},
-                          {"max", *std::max_element(tip_ux.begin(), tip_ux.end())},
-                          {"min", *std::min_element(tip_ux.begin(), tip_ux.end())},
-                          {"uy_final", sy.final},
-                          {"uy_mean", sy.mean},
-                          {"stats_from_s", t_from},
-                          {"units", "m (x displacement of the watch point), Hz"}};
-    h["tip"] = tip;
-    sd["tip"] = tip;
-    // the watch point's benchmark figures (Turek & Hron 2006 §4): mean ± amplitude, frequency
-    h["u_x"] = io::periodic_json(io::periodic_stats(tip_t, tip_ux, t_from), "m");
-    h["u_y"] = io::periodic_json(io::periodic_stats(tip_t, tip_uy, t_from), "m");
-    h["u_x"]["watch"] = h["u_y"]["watch"] = watches[0].name;
-  }
-  summary.write(out_dir, name, "ok", "", fail.elapsed_s());
-  return 0;
 }
 
 }  // namespace fsi::structure::adapter

@@ -1,6 +1,5 @@
-// Scene → model steps shared by the coupled structure participants (coupled.cpp for intact
-// bodies, coupled_fracture.cpp for bodies that break): the same checks, the same messages and
-// the same exit codes (docs/conventions.md).
+// Scene → model steps of the coupled peridynamics participant (coupled.cpp, for intact bodies
+// and bodies that break alike): its checks, messages and exit codes (docs/conventions.md).
 #pragma once
 #include <optional>
 #include <participant/participant.hpp>
