@@ -1,7 +1,7 @@
 // fsi-coupler --scene F --out DIR [--endpoint E] [--check]
 // Binds the ROUTER on [coupling].endpoint (or --endpoint), writes DIR/coupler.endpoint, runs
 // the coupling and writes DIR/coupling.csv and DIR/coupler.summary.json (also on failure).
-#include <CLI/CLI.hpp>
+#include <io/process_args.hpp>
 
 #include <csignal>
 #include <filesystem>
@@ -35,16 +35,12 @@ void write_summary(const std::string& out, const std::string& name, nlohmann::js
 
 int main(int argc, char** argv) {
   CLI::App app{"fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)"};
-  std::string scene_path, out, endpoint, name = "coupler";
-  bool check = false;
-  long restart = -1;
-  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
-  app.add_option("--out", out, "output directory");
-  app.add_option("--endpoint", endpoint, "endpoint to bind (overrides [coupling].endpoint)");
-  app.add_option("--name", name, "process name (for the summary file)");
-  app.add_flag("--check", check, "validate [coupling] and exit");
-  app.add_option("--restart", restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+  fsi::io::ProcessArgs args{.name = "coupler"};
+  fsi::io::add_process_options(app, args, {.endpoint = "endpoint to bind (overrides [coupling].endpoint)",
+                                           .name = "process name (for the summary file)",
+                                           .check = "validate [coupling] and exit"});
   CLI11_PARSE(app, argc, argv);
+  const auto& [scene_path, out, endpoint, name, check, restart] = args;
   fsi::transport::retain_freed_memory();  // no fresh pages for each window's messages (buffer_pool.hpp)
   fsi::coupler::CouplerConfig cfg;
   try {

@@ -1,5 +1,5 @@
 // fsi-fluid: the fluid participant. Standalone when the scene has no [coupling] (docs/conventions.md).
-#include <CLI/CLI.hpp>
+#include <io/process_args.hpp>
 
 #include <cstdio>
 #include <filesystem>
@@ -10,16 +10,10 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"fsi-fluid: incompressible Navier–Stokes (staggered grid, RK3, FFTW projection) with immersed bodies"};
-  std::string scene_path, out_dir = "out", endpoint, name = "fluid";
-  bool check = false;
-  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
-  app.add_option("--out", out_dir, "output directory");
-  app.add_option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
-  app.add_option("--name", name, "participant name (file prefix of the outputs)");
-  app.add_flag("--check", check, "validate the [fluid] section and exit");
-  long restart = -1;
-  app.add_option("--restart", restart, "coupled runs: resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+  fsi::io::ProcessArgs args{.out_dir = "out", .name = "fluid"};
+  fsi::io::add_process_options(app, args, {.check = "validate the [fluid] section and exit"});
   CLI11_PARSE(app, argc, argv);
+  const auto& [scene_path, out_dir, endpoint, name, check, restart] = args;
 
   namespace fl = fsi::fluid;
   std::unique_ptr<fl::FluidRun> run;

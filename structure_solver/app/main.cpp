@@ -1,6 +1,6 @@
 // fsi-structure: the peridynamics participant. Standalone (no [coupling]) it runs the scene's
 // [structure] table through StructureRun. Exit codes per docs/conventions.md.
-#include <CLI/CLI.hpp>
+#include <io/process_args.hpp>
 #include <fsi/fracture/fracture_run.hpp>
 
 #include <unistd.h>
@@ -13,16 +13,10 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"fsi-structure: bond-based peridynamics participant"};
-  std::string scene_path, out_dir = "out", endpoint, name = "structure";
-  bool check = false;
-  long restart = -1;
-  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
-  app.add_option("--restart", restart, "coupled runs: resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
-  app.add_option("--out", out_dir, "output directory");
-  app.add_option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
-  app.add_option("--name", name, "participant name");
-  app.add_flag("--check", check, "validate the [structure] table and exit");
+  fsi::io::ProcessArgs args{.out_dir = "out", .name = "structure"};
+  fsi::io::add_process_options(app, args, {.check = "validate the [structure] table and exit"});
   CLI11_PARSE(app, argc, argv);
+  const auto& [scene_path, out_dir, endpoint, name, check, restart] = args;
 
   const auto start = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };

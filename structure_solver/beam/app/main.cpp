@@ -1,6 +1,6 @@
 // fsi-beam --scene FILE.toml --out DIR [--endpoint tcp://127.0.0.1:PORT] [--name NAME] [--check] [--restart WINDOW]
 // The co-rotational beam as a structure participant (docs/beam.md, docs/conventions.md).
-#include <CLI/CLI.hpp>
+#include <io/process_args.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -16,16 +16,11 @@ constexpr int exit_runtime = 1, exit_bad_scene = 2, exit_numerical = 3, exit_cou
 
 int main(int argc, char** argv) {
   CLI::App app{"fsi-beam: 2D co-rotational beam structure participant"};
-  std::string scene_path, out_dir, endpoint, name = "structure";
-  bool check = false;
-  long restart = -1;
-  app.add_option("--scene", scene_path, "scene file (TOML)")->required();
-  app.add_option("--out", out_dir, "output directory");
-  app.add_option("--endpoint", endpoint, "coupler endpoint; absent: standalone run");
-  app.add_option("--name", name, "participant name (output file prefix)");
-  app.add_flag("--check", check, "validate the [structure] section and exit");
-  app.add_option("--restart", restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+  fsi::io::ProcessArgs args{.name = "structure"};
+  fsi::io::add_process_options(app, args, {.endpoint = "coupler endpoint; absent: standalone run",
+                                           .check = "validate the [structure] section and exit"});
   CLI11_PARSE(app, argc, argv);
+  const auto& [scene_path, out_dir, endpoint, name, check, restart] = args;
 
   fsi::beam_app::BeamScene sc;
   bool coupled = false;
