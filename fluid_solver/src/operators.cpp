@@ -8,11 +8,43 @@ namespace fsi::fluid {
 
 namespace {
 
-// The same balance on a grid stretched in y (grid.hpp; CaNS's mom_xyz_ad/…_diff in z). A u row sits
-// at yc(j), midway between the v faces j−1 and j: the y fluxes at those faces are divided by dyc(j),
-// u interpolated to them linearly (weights from the two cell heights). A v row sits at yf(j): its y
-// fluxes at the centres j and j+1 are divided by dyf(j); v averaged to a centre is exact (midway).
-void momentum_rhs_stretched(const Field& u, const Field& v, double inv_re, Field& ru, Field& rv) {
+// The y direction of the momentum balance, row by row. A uniform grid: its one spacing Δy, u and v
+// averaged midway, the 3-point Laplacian with ν/Δy². A grid stretched in y (grid.hpp; CaNS's
+// mom_xyz_ad/…_diff in z): a u row sits at yc(j), midway between the v faces j−1 and j, so its y
+// fluxes at those faces are divided by dyc(j) and u is interpolated to them linearly (weights from
+// the two cell heights); a v row sits at yf(j): its y fluxes at the centres j and j+1 are divided
+// by dyf(j), and v averaged to a centre is exact (midway).
+struct UniformY {
+  double idy, nuy;
+  UniformY row(int) const { return *this; }
+  double u_north(double uc, double un) const { return 0.5 * (uc + un); }  // u at the v face above
+  double u_south(double us, double uc) const { return 0.5 * (us + uc); }
+  double idy_u() const { return idy; }  // 1/height of a u row's control volume
+  double idy_v() const { return idy; }
+  double lap_u(double us, double uc, double un) const { return nuy * (un - 2 * uc + us); }
+  double lap_v(double vs, double vc, double vn) const { return nuy * (vn - 2 * vc + vs); }
+};
+struct StretchedY {
+  const Grid* g;
+  double inv_re;
+  double wn0 = 0, wn1 = 0, ws0 = 0, ws1 = 0, idyc = 0, idyf = 0, idyf_s = 0, hn = 0;
+  StretchedY row(int j) const {
+    const double hs = g->dyc(j - 1), h = g->dyc(j), hn_ = g->dyc(j + 1);
+    // u at the v face j (between rows j, j+1) and j−1: linear in y
+    return {g, inv_re, hn_ / (h + hn_), h / (h + hn_), h / (hs + h), hs / (hs + h), 1.0 / h, 1.0 / g->dyf(j),
+            1.0 / g->dyf(j - 1), hn_};
+  }
+  double u_north(double uc, double un) const { return wn0 * uc + wn1 * un; }
+  double u_south(double us, double uc) const { return ws0 * us + ws1 * uc; }
+  double idy_u() const { return idyc; }
+  double idy_v() const { return idyf; }
+  double lap_u(double us, double uc, double un) const { return inv_re * ((un - uc) * idyf - (uc - us) * idyf_s) * idyc; }
+  double lap_v(double vs, double vc, double vn) const { return inv_re * ((vn - vc) / hn - (vc - vs) * idyc) * idyf; }
+};
+
+// ru = −∇·(u u) + ν ∇²u on the MAC grid, the y direction from `Y`.
+template <class Y>
+void momentum_rhs_rows(const Field& u, const Field& v, double inv_re, const Y& y, Field& ru, Field& rv) {
   const Grid& g = *u.grid;
   const int nx = g.nx, ny = g.ny;
   const std::ptrdiff_t s = g.stride();
@@ -23,27 +55,26 @@ void momentum_rhs_stretched(const Field& u, const Field& v, double inv_re, Field
   double* RV = rv.data.data();
 #pragma omp parallel for schedule(static) if (omp_worth(g))
   for (int j = 0; j < ny; ++j) {
-    const double hs = g.dyc(j - 1), h = g.dyc(j), hn = g.dyc(j + 1);
-    const double idyc = 1.0 / h, idyf = 1.0 / g.dyf(j), idyf_s = 1.0 / g.dyf(j - 1);
-    // u at the v face j (between rows j, j+1) and j−1: linear in y
-    const double wn0 = hn / (h + hn), wn1 = h / (h + hn), ws0 = h / (hs + h), ws1 = hs / (hs + h);
+    const Y r = y.row(j);
+    const double idy_u = r.idy_u(), idy_v = r.idy_v();
     const std::size_t row = g.idx(0, j);
 #pragma omp simd
     for (int i = 0; i < nx; ++i) {
       const std::size_t c = row + i;
+      // u at (i+1, j+½)Δ: −∂(uu)/∂x with u averaged to the cell centres i and i+1,
+      // −∂(vu)/∂y with u and v at the corners (i+1, j) and (i+1, j+1).
       const double ue = 0.5 * (U[c] + U[c + 1]), uw = 0.5 * (U[c - 1] + U[c]);
-      const double un = wn0 * U[c] + wn1 * U[c + s], us = ws0 * U[c - s] + ws1 * U[c];
+      const double un = r.u_north(U[c], U[c + s]), us = r.u_south(U[c - s], U[c]);
       const double vn = 0.5 * (V[c] + V[c + 1]), vs = 0.5 * (V[c - s] + V[c - s + 1]);
-      const double conv_u = (ue * ue - uw * uw) * idx + (vn * un - vs * us) * idyc;
-      const double lap_u = nux * (U[c + 1] - 2 * U[c] + U[c - 1]) +
-                           inv_re * ((U[c + s] - U[c]) * idyf - (U[c] - U[c - s]) * idyf_s) * idyc;
+      const double conv_u = (ue * ue - uw * uw) * idx + (vn * un - vs * us) * idy_u;
+      const double lap_u = nux * (U[c + 1] - 2 * U[c] + U[c - 1]) + r.lap_u(U[c - s], U[c], U[c + s]);
       RU[c] = lap_u - conv_u;
+      // v at (i+½, j+1)Δ: −∂(uv)/∂x at the corners (i, j+1) and (i+1, j+1), −∂(vv)/∂y at the centres.
       const double vN = 0.5 * (V[c] + V[c + s]), vS = 0.5 * (V[c - s] + V[c]);
       const double ve = 0.5 * (V[c] + V[c + 1]), vw = 0.5 * (V[c - 1] + V[c]);
-      const double uE = wn0 * U[c] + wn1 * U[c + s], uW = wn0 * U[c - 1] + wn1 * U[c - 1 + s];
-      const double conv_v = (uE * ve - uW * vw) * idx + (vN * vN - vS * vS) * idyf;
-      const double lap_v = nux * (V[c + 1] - 2 * V[c] + V[c - 1]) +
-                           inv_re * ((V[c + s] - V[c]) / hn - (V[c] - V[c - s]) * idyc) * idyf;
+      const double uE = r.u_north(U[c], U[c + s]), uW = r.u_north(U[c - 1], U[c - 1 + s]);
+      const double conv_v = (uE * ve - uW * vw) * idx + (vN * vN - vS * vS) * idy_v;
+      const double lap_v = nux * (V[c + 1] - 2 * V[c] + V[c - 1]) + r.lap_v(V[c - s], V[c], V[c + s]);
       RV[c] = lap_v - conv_v;
     }
   }
@@ -53,38 +84,9 @@ void momentum_rhs_stretched(const Field& u, const Field& v, double inv_re, Field
 
 void momentum_rhs(const Field& u, const Field& v, double inv_re, Field& ru, Field& rv) {
   const Grid& g = *u.grid;
-  if (g.stretched) return momentum_rhs_stretched(u, v, inv_re, ru, rv);
-  const int nx = g.nx, ny = g.ny;
-  const std::ptrdiff_t s = g.stride();
-  const double idx = 1.0 / g.dx, idy = 1.0 / g.dy;
-  const double nux = inv_re * idx * idx, nuy = inv_re * idy * idy;
-  const double* U = u.data.data();
-  const double* V = v.data.data();
-  double* RU = ru.data.data();
-  double* RV = rv.data.data();
-#pragma omp parallel for schedule(static) if (omp_worth(g))
-  for (int j = 0; j < ny; ++j) {
-    const std::size_t row = g.idx(0, j);
-#pragma omp simd
-    for (int i = 0; i < nx; ++i) {
-      const std::size_t c = row + i;
-      // u at (i+1, j+½)Δ: −∂(uu)/∂x with u averaged to the cell centres i and i+1,
-      // −∂(vu)/∂y with u and v averaged to the corners (i+1, j) and (i+1, j+1).
-      const double ue = 0.5 * (U[c] + U[c + 1]), uw = 0.5 * (U[c - 1] + U[c]);
-      const double un = 0.5 * (U[c] + U[c + s]), us = 0.5 * (U[c - s] + U[c]);
-      const double vn = 0.5 * (V[c] + V[c + 1]), vs = 0.5 * (V[c - s] + V[c - s + 1]);
-      const double conv_u = (ue * ue - uw * uw) * idx + (vn * un - vs * us) * idy;
-      const double lap_u = nux * (U[c + 1] - 2 * U[c] + U[c - 1]) + nuy * (U[c + s] - 2 * U[c] + U[c - s]);
-      RU[c] = lap_u - conv_u;
-      // v at (i+½, j+1)Δ: −∂(uv)/∂x at the corners (i, j+1) and (i+1, j+1), −∂(vv)/∂y at the centres.
-      const double vN = 0.5 * (V[c] + V[c + s]), vS = 0.5 * (V[c - s] + V[c]);
-      const double ve = 0.5 * (V[c] + V[c + 1]), vw = 0.5 * (V[c - 1] + V[c]);
-      const double uE = 0.5 * (U[c] + U[c + s]), uW = 0.5 * (U[c - 1] + U[c - 1 + s]);
-      const double conv_v = (uE * ve - uW * vw) * idx + (vN * vN - vS * vS) * idy;
-      const double lap_v = nux * (V[c + 1] - 2 * V[c] + V[c - 1]) + nuy * (V[c + s] - 2 * V[c] + V[c - s]);
-      RV[c] = lap_v - conv_v;
-    }
-  }
+  if (g.stretched) return momentum_rhs_rows(u, v, inv_re, StretchedY{&g, inv_re}, ru, rv);
+  const double idy = 1.0 / g.dy;
+  momentum_rhs_rows(u, v, inv_re, UniformY{idy, inv_re * idy * idy}, ru, rv);
 }
 
 void divergence(const Field& u, const Field& v, double scale, Field& div) {

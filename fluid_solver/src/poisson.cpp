@@ -179,6 +179,53 @@ void PoissonSolver::backward_transforms() {
   fftw_execute(P.x_bwd[omp_get_thread_num()]);
 }
 
+// The y coefficients of the Thomas sweeps: a uniform grid's 1/Δy² on every row (its arithmetic on
+// one constant), or a stretched grid's own lo_j, up_j per row (factorise_tridiagonal).
+namespace {
+struct ConstantRows {
+  double a;
+  double lower(int) const { return a; }
+  double upper(int) const { return a; }
+};
+struct RowCoefficients {
+  const double* lo;
+  const double* up;
+  double lower(int j) const { return lo[j]; }
+  double upper(int j) const { return up[j]; }
+};
+}  // namespace
+
+// The Thomas sweeps over the x modes, each thread on its block of columns: forward elimination
+// with the factors 1/den_j, then back substitution with c'_j = up_j / den_j = up_j · inv_j (one
+// coefficient array fewer to stream).
+template <class Rows>
+void PoissonSolver::thomas_sweeps(Rows rows) {
+  const int nx = g_.nx, ny = g_.ny;
+  double* w = work_.data();
+  const double* inv = inv_den_.data();
+#pragma omp parallel num_threads(threads_) if (threads_ > 1)
+  {
+    const auto [k0, k1] = plans_->cols[omp_get_thread_num()];
+    for (int k = k0; k < k1; ++k) w[k] *= inv[k];
+    for (int j = 1; j < ny; ++j) {
+      double* row = w + std::size_t(j) * nx;
+      const double* prev = row - nx;
+      const double* iv = inv + std::size_t(j) * nx;
+      const double lo = rows.lower(j);
+#pragma omp simd
+      for (int k = k0; k < k1; ++k) row[k] = (row[k] - lo * prev[k]) * iv[k];
+    }
+    for (int j = ny - 2; j >= 0; --j) {
+      double* row = w + std::size_t(j) * nx;
+      const double* next = row + nx;
+      const double* iv = inv + std::size_t(j) * nx;
+      const double up = rows.upper(j);
+#pragma omp simd
+      for (int k = k0; k < k1; ++k) row[k] -= up * iv[k] * next[k];
+    }
+  }
+}
+
 void PoissonSolver::solve_modes() {
   const int nx = g_.nx, ny = g_.ny;
   double* w = work_.data();
@@ -192,67 +239,18 @@ void PoissonSolver::solve_modes() {
     return;
   }
   const double a = 1.0 / (g_.dy * g_.dy);
-  const double* inv = inv_den_.data();
   // Pinned singular mode: its row 0 has right-hand side 0.
   if (singular_)
     for (int k = 0; k < nx; ++k)
       if (lam_x_[k] == 0.0) w[k] = 0.0;
-  if (g_.stretched) return solve_modes_stretched();
-#pragma omp parallel num_threads(threads_) if (threads_ > 1)
-  {
-    const auto [k0, k1] = plans_->cols[omp_get_thread_num()];
-    for (int k = k0; k < k1; ++k) w[k] *= inv[k];
-    for (int j = 1; j < ny; ++j) {
-      double* row = w + std::size_t(j) * nx;
-      const double* prev = row - nx;
-      const double* iv = inv + std::size_t(j) * nx;
-#pragma omp simd
-      for (int k = k0; k < k1; ++k) row[k] = (row[k] - a * prev[k]) * iv[k];
-    }
-    // Back substitution with c'_j = a / den_j = a · inv_j (upper coefficient a on every row but the
-    // last), one coefficient array fewer to stream.
-    for (int j = ny - 2; j >= 0; --j) {
-      double* row = w + std::size_t(j) * nx;
-      const double* next = row + nx;
-      const double* iv = inv + std::size_t(j) * nx;
-#pragma omp simd
-      for (int k = k0; k < k1; ++k) row[k] -= a * iv[k] * next[k];
-    }
-  }
+  if (g_.stretched)
+    thomas_sweeps(RowCoefficients{lo_.data(), up_.data()});
+  else
+    thomas_sweeps(ConstantRows{a});
   // The pinned singular mode (k = 0) has upper coefficient 0 in its row 0: φ_0 = 0 exactly.
+  // The lower coefficient of row 1 was dropped in the factorisation, so the forward sweep must
+  // not use row 0 there: row 0 is 0, so it did not.
   if (singular_ && lam_x_[0] == 0.0) w[0] = 0.0;
-
-  // The singular mode with its pinned row: the lower coefficient of row 1 was dropped in the
-  // factorisation, so the forward sweep above must not use row 0 there: row 0 is 0, so it did not.
-}
-
-// The Thomas sweeps with the stretched rows' own coefficients lo_j, up_j (factorise_tridiagonal).
-void PoissonSolver::solve_modes_stretched() {
-  const int nx = g_.nx, ny = g_.ny;
-  double* w = work_.data();
-  const double* inv = inv_den_.data();
-#pragma omp parallel num_threads(threads_) if (threads_ > 1)
-  {
-    const auto [k0, k1] = plans_->cols[omp_get_thread_num()];
-    for (int k = k0; k < k1; ++k) w[k] *= inv[k];
-    for (int j = 1; j < ny; ++j) {
-      double* row = w + std::size_t(j) * nx;
-      const double* prev = row - nx;
-      const double* iv = inv + std::size_t(j) * nx;
-      const double lo = lo_[j];
-#pragma omp simd
-      for (int k = k0; k < k1; ++k) row[k] = (row[k] - lo * prev[k]) * iv[k];
-    }
-    for (int j = ny - 2; j >= 0; --j) {
-      double* row = w + std::size_t(j) * nx;
-      const double* next = row + nx;
-      const double* iv = inv + std::size_t(j) * nx;
-      const double up = up_[j];
-#pragma omp simd
-      for (int k = k0; k < k1; ++k) row[k] -= up * iv[k] * next[k];
-    }
-  }
-  if (singular_ && lam_x_[0] == 0.0) w[0] = 0.0;  // the pinned singular mode (as in solve_modes)
 }
 
 void PoissonSolver::solve(const Field& f, Field& phi) {

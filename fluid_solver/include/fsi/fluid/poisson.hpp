@@ -62,7 +62,8 @@ class PoissonSolver {
   void build_eigenvalues();
   void factorise_tridiagonal();
   void solve_modes();
-  void solve_modes_stretched();
+  template <class Rows>
+  void thomas_sweeps(Rows rows);  // ConstantRows (uniform) or RowCoefficients (stretched), poisson.cpp
 
   Grid g_;
   PoissonBcs bcs_;
