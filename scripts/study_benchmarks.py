@@ -216,13 +216,13 @@ def st2d2_figures(csv, t_from):
     if not csv.exists():
         return {}
     c = read_csv(csv)
-    idx = [k for k, t in enumerate(c["t"]) if t >= t_from]
+    idx = [k for k, t in enumerate(c["t_s"]) if t >= t_from]  # SI columns; 2D-2 has no [fluid.reference] (L0 = 1 m, U0 = 1 m/s, rho_f = 1)
     if len(idx) < 10:
         return {}
-    t = [c["t"][k] for k in idx]
+    t = [c["t_s"][k] for k in idx]
     cd = [c["cylinder_cd"][k] for k in idx]
     cl = [c["cylinder_cl"][k] for k in idx]
-    dp = [c["dp"][k] for k in idx]
+    dp = [c["dp_Pa"][k] for k in idx]
     mean = 0.5 * (max(cl) + min(cl))
     ups = [t[k - 1] + (mean - cl[k - 1]) / (cl[k] - cl[k - 1]) * (t[k] - t[k - 1])
            for k in range(1, len(t)) if cl[k - 1] < mean <= cl[k]]

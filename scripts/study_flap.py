@@ -160,11 +160,14 @@ def write_report(results, a):
         tip = s.get("tip", {}) if isinstance(s.get("tip"), dict) else {}
         def mm(k):
             return f"{1e3 * tip[k]:.4f}" if k in tip else "—"
+
+        def hz(f):  # null: no oscillation, or a ripple below the summary's ripple_threshold
+            return "—" if f is None else f"{f:.2f}"
         it = f"{s.get('coupling_iterations_mean', float('nan')):.2f} / {s.get('coupling_iterations_max', '—')}"
         cs = s.get("comm_share")
         jit = tip_jitter(r["out"]) if os.path.exists(os.path.join(r["out"], "structure_watch.csv")) else float("nan")
         lines.append(f"| {r['name']} | {r['re']:.0f} | {r['cd']:.0e} | {r['rc']} | {mm('final')} | {mm('mean')} | {mm('amplitude')} | "
-                     f"{tip.get('frequency_hz', 0):.2f} | {mm('max')} | {1e6 * jit:.2f} | {it} | {cs if cs is None else f'{cs:.3f}'} | {r['wall']:.0f} |")
+                     f"{hz(tip.get('frequency_hz'))} | {mm('max')} | {1e6 * jit:.2f} | {it} | {cs if cs is None else f'{cs:.3f}'} | {r['wall']:.0f} |")
     lines += ["", "jitter: rms of the tip's motion about its 0.5 s moving mean over the last half (the oscillation "
               "without the slow creep).", ""]
     # quantified findings of the document
@@ -202,7 +205,7 @@ def write_report(results, a):
             d = abs(m500 - f5) / abs(f5)
             text = (f"- Re = 500: mean {1e3 * m500:.4f} mm, {100 * d:.2f}% from the Re = 125 equilibrium "
                     f"({'within' if d < 0.05 else 'NOT within'} 5%); amplitude {1e3 * a500:.4f} mm over the last half "
-                    f"({'above' if a500 > 0.01 * abs(m500) else 'below'} 1% of the mean, f = {tipv('re500', 'frequency_hz'):.2f} Hz)")
+                    f"({'above' if a500 > 0.01 * abs(m500) else 'below'} 1% of the mean, f = {tipv('re500', 'frequency_hz') or 0:.2f} Hz; 0: none above the ripple threshold)")
             if "c1e5" in by:  # the oscillation above the coupling's noise floor (the Re = 125 run's)
                 def tip_std(out):
                     t, u = watch_series(out)
@@ -241,7 +244,7 @@ def write_report(results, a):
         for r in results:
             tip = r["summary"].get("tip", {}) if isinstance(r["summary"].get("tip"), dict) else {}
             f.write(f"{r['name']},{r['re']},{r['cd']},{r['rc']},{tip.get('final', '')},{tip.get('mean', '')},{tip.get('amplitude', '')},"
-                    f"{tip.get('frequency_hz', '')},{tip.get('max', '')},{r['summary'].get('coupling_iterations_mean', '')},{r['wall']:.1f}\n")
+                    f"{'' if tip.get('frequency_hz') is None else tip['frequency_hz']},{tip.get('max', '')},{r['summary'].get('coupling_iterations_mean', '')},{r['wall']:.1f}\n")
     print(path)
 
 
@@ -276,6 +279,13 @@ def tip_jitter(out, width_s=0.5):
     return (sum(x * x for x in res) / len(res)) ** 0.5
 
 
+# The flap scenes' [fluid.reference] (L0 = 1 cm, U0 = 2 cm/s, rho_f = 1000 kg/m^3): the output files are
+# SI (docs/conventions.md); the studies report some figures back in the fluid's units.
+FLAP_L0_M, FLAP_U0_M_S, FLAP_RHO_KG_M3 = 1.0e-2, 2.0e-2, 1000.0
+FLAP_T0_S = FLAP_L0_M / FLAP_U0_M_S                         # 0.5 s
+FLAP_F0_N_M = FLAP_RHO_KG_M3 * FLAP_U0_M_S ** 2 * FLAP_L0_M  # rho_f U0^2 L0 = 4e-3 N/m
+
+
 def load_noise(out, t_from=5.0, t_to=10.0):
     """The interface force's noise (issue 16 item 4): the relative standard deviation std/|mean| of the
     total force on the fluid (fluid_interface.csv: the accepted iterate of each window) in x and y over
@@ -287,15 +297,15 @@ def load_noise(out, t_from=5.0, t_to=10.0):
     it = [float(r["iterations"]) for r in rows]
     sel = [k for k in range(len(t)) if t_from <= t[k] <= t_to + 1e-9]
     res = {"t_from_s": t_from, "t_to_s": t_to, "windows": len(sel)}
-    for c, col in (("x", "force_on_fluid_x_nd"), ("y", "force_on_fluid_y_nd")):
-        f = [float(rows[k][col]) for k in sel]
+    for c, col in (("x", "force_on_fluid_x_N_m"), ("y", "force_on_fluid_y_N_m")):
+        f = [float(rows[k][col]) / FLAP_F0_N_M for k in sel]  # in rho_f U0^2 L0
         m = sum(f) / len(f)
         sd = (sum((x - m) ** 2 for x in f) / len(f)) ** 0.5
         res[f"force_{c}_mean_nd"], res[f"force_{c}_rel_std"] = m, sd / abs(m)
     res["iterations_mean"] = sum(it) / len(it)
     res["iterations_mean_window"] = sum(it[k] for k in sel) / len(sel)
     res["iterations_1_2_3plus"] = [sum(1 for x in it if x == 1), sum(1 for x in it if x == 2), sum(1 for x in it if x >= 3)]
-    res["slip_error_mean"] = sum(float(rows[k]["slip_error"]) for k in sel) / len(sel)
+    res["slip_error_mean"] = sum(float(rows[k]["slip_error_m_s"]) / FLAP_U0_M_S for k in sel) / len(sel)  # in U0
     return res
 
 
@@ -656,8 +666,10 @@ def rigid_study(names, end_time, out_root, docs, run=True):
             print(f"{name}: exit {rc}, {time.time() - t0:.0f} s wall, {c1.children_user - c0.children_user:.0f} s CPU", flush=True)
         b = np.genfromtxt(os.path.join(out, "fluid_bodies.csv"), delimiter=",", names=True)
         m = np.genfromtxt(os.path.join(out, "fluid_monitors.csv"), delimiter=",", names=True)
-        t, fx, fy, vw, uo = b["t"], b["flap_fx"], b["flap_fy"], None, None
-        tm, vw, uo = m["t"], m["v_wake"], m["u_outlet_wall"]
+        # the CSVs are SI: back to the fluid's units (T0, rho_f U0^2 L0, U0) for this study's figures
+        t, fx, fy = b["t_s"] / FLAP_T0_S, b["flap_fx_N_m"] / FLAP_F0_N_M, b["flap_fy_N_m"] / FLAP_F0_N_M
+        mon = lambda c: m[c + "_m_s"] / FLAP_U0_M_S
+        tm, vw, uo = m["t_s"] / FLAP_T0_S, mon("v_wake"), mon("u_outlet_wall")
         T = t[-1]
         half = t >= T / 2
         # unsteady from: the start of the last stretch, reaching the end of the run, in which the wake
@@ -678,13 +690,13 @@ def rigid_study(names, end_time, out_root, docs, run=True):
         rows.append(dict(name=name, h=h, lx=lx, dt=dt, re=re_, geometry=geometry, T=T, onset=onset,
                          fx_mean=fx[half].mean(), fx_std=fx[half].std(), fx_ptp=np.ptp(fx[half]), fx_f=ffx,
                          fy_std=fy[half].std(), vw_std=vw[tm >= T / 2].std(), vw_f=fpk, df=df,
-                         uo_min=uo[tm >= T / 2].min(), vo_std=m["v_outlet"][tm >= T / 2].std(),
-                         far=m["u_far_wall"][tm >= T / 2].std() if "u_far_wall" in m.dtype.names else None,
+                         uo_min=uo[tm >= T / 2].min(), vo_std=mon("v_outlet")[tm >= T / 2].std(),
+                         far=mon("u_far_wall")[tm >= T / 2].std() if "u_far_wall_m_s" in m.dtype.names else None,
                          steps=s.get("steps"), cpu=s.get("cpu_time_s")))
         ax = axes[:, 0 if geometry == "straight" else 1]
         ax[0].plot(t, 100 * (fx / fx[half].mean() - 1), lw=0.6, label=name)
         ax[1].plot(tm, vw, lw=0.6)
-        ax[2].plot(tm, m["v_outlet"], lw=0.6)
+        ax[2].plot(tm, mon("v_outlet"), lw=0.6)
     for c, title in ((0, "undeformed flap"), (1, "bent flap (a coupled run's last frame)")):
         ax = axes[:, c]
         ax[0].set_ylim(-3, 3)
@@ -759,7 +771,7 @@ def tip_against_load(d, period=0.36):
     w = np.genfromtxt(os.path.join(d, "structure_watch.csv"), delimiter=",", names=True)
     a = np.genfromtxt(os.path.join(d, "fluid_interface.csv"), delimiter=",", names=True)
     t, u = w["t_s"], 1e3 * w["A_ux_m"]
-    ta, load = a["t_s"], -a["force_on_fluid_x_nd"]  # the load on the structure = − the force on the fluid
+    ta, load = a["t_s"], -a["force_on_fluid_x_N_m"]  # the load on the structure = − the force on the fluid
     if len(t) != len(ta) or not np.allclose(t, ta):
         raise SystemExit(f"overshoot: {d}: the tip and the load are not on the same windows")
     dt = t[1] - t[0]
@@ -1021,7 +1033,7 @@ def budget_result(out):
     r["tip_m"] = float(np.mean(w["A_ux_m"][sel]))
     f = np.genfromtxt(os.path.join(out, "fluid_interface.csv"), delimiter=",", names=True)
     sel = (f["t_s"] >= a - 1e-9) & (f["t_s"] <= b + 1e-9)
-    r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_nd"][sel]))
+    r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_N_m"][sel])) / FLAP_F0_N_M
     procs = s.get("processes", {})
     r["cpu"] = {k: v.get("cpu_time_s", 0.0) for k, v in procs.items()}
     r["cpu_total_s"] = sum(r["cpu"].values())

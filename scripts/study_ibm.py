@@ -106,7 +106,7 @@ def cells_of(text):
     return int(re.search(r"^nx = (\d+)", text, re.M).group(1)) * int(re.search(r"^ny = (\d+)", text, re.M).group(1))
 
 
-def steady_time(out, tol, cols=("cylinder_cd", "dp", "cylinder_cl"), window=1.0, t_min=2.0):
+def steady_time(out, tol, cols=("cylinder_cd", "dp_Pa", "cylinder_cl"), window=1.0, t_min=2.0):
     """First time t ≥ t_min at which every column changed by less than its tolerance (relative)
     over the preceding `window` time units: |y(t) − y(t − window)| ≤ tol |y(t)|, tol for Cd and
     Δp, CL_TOL for Cl (it settles last, through a slow decaying oscillation). None while not steady."""
@@ -118,7 +118,7 @@ def steady_time(out, tol, cols=("cylinder_cd", "dp", "cylinder_cl"), window=1.0,
         rows = list(csv.DictReader(f))
     if len(rows) < 3:
         return None
-    t = [float(r["t"]) for r in rows]
+    t = [float(r["t_s"]) for r in rows]
     ys = [([float(r[c]) for r in rows], CL_TOL if c.endswith("_cl") else tol) for c in cols if c in rows[0]]
     j = 0
     for k in range(len(t)):
@@ -167,8 +167,8 @@ def scene_2d1(dh, rd, end_time):
 
 def row_2d1(dh, rd, out, cells, steps, wall_s, cpu_s, end_time, stop=None, t_until=None):
     """Cd, Cl, Δp: time-weighted means over the last 10 % of the run (up to t_until), from the force CSV."""
-    tail = {k: tail_mean(out, col, t_until=t_until) for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp"))}
-    t, slip = read_series(out, "slip_error")
+    tail = {k: tail_mean(out, col, t_until=t_until) for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp_Pa"))}
+    t, slip = read_series(out, "slip_error_m_s")
     if t_until is not None:
         n = sum(1 for x in t if x <= t_until + 1e-12)
         t, slip = t[:n], slip[:n]
@@ -302,7 +302,7 @@ def recompute(args):
         stop = steady_time(d / "out", STEADY_TOL)
         cl_open = False
         if stop is None:  # Cd and Δp settled, Cl not yet (the finest run, stopped on Cd and Δp alone)
-            stop = steady_time(d / "out", STEADY_TOL, cols=("cylinder_cd", "dp"))
+            stop = steady_time(d / "out", STEADY_TOL, cols=("cylinder_cd", "dp_Pa"))
             cl_open = stop is not None
         steps_run = len(t)
         run = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
@@ -333,7 +333,7 @@ def recompute(args):
     for key, r in rows.items():
         out = WORK / r["run_dir"] / "out"
         vals = {}
-        for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp")):
+        for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp_Pa")):
             t, y = read_series(out, col)
             if len(t) >= 3 and t[-1] - t[-2] < 0.9 * (t[-2] - t[-3]):
                 t, y = t[:-1], y[:-1]
@@ -378,7 +378,7 @@ def read_series(out, col):
         r = csv.DictReader(f)
         t, y = [], []
         for row in r:
-            t.append(float(row["t"]))
+            t.append(float(row["t_s"]))
             y.append(float(row[col]))
     return t, y
 
@@ -453,7 +453,7 @@ def study_settling(args):
         text = set_key(text, "fluid.time", "end_time", args.end_time)
         text = set_key(text, "fluid.output", "interval", 0.0)
         s = run_scene(f"settle_free{dh}", text)
-        t, v = read_series(s["_out"], "disk_v")
+        t, v = read_series(s["_out"], "disk_v_m_s")
         if len(t) >= 3 and t[-1] - t[-2] < 0.9 * (t[-2] - t[-3]):  # a shortened last step: its force is biased
             t, v = t[:-1], v[:-1]
         at = {}
@@ -472,7 +472,7 @@ def study_settling(args):
         if U != 5.53:
             text = set_key(text, "fluid.time", "end_time", 0.8)
         s = run_scene("settle_bf16" if U == 5.53 else f"settle_bf16_re{U * d / nu:.4g}", text)
-        drag = tail_mean(s["_out"], "disk_fy")
+        drag = tail_mean(s["_out"], "disk_fy_N_m")
         body[f"{U:.4g}"] = {"U": U, "re": U * d / nu, "drag": drag, "drag_over_weight": drag / W, "wall_s": s["wall_time_s"]}
         print(json.dumps(body[f"{U:.4g}"]))
     (u1, r1), (u2, r2) = [(b["U"], b["drag"]) for b in body.values()]
@@ -496,9 +496,9 @@ def fall_row(case, dh, out, s, text):
     rho_r = float(re.search(r"^density_ratio = ([0-9.]+)", text, re.M).group(1))
     nu = 1.0 / float(re.search(r"^re = ([0-9.]+)", text, re.M).group(1))  # L0 = 1 cm, U0 = 1 cm/s
     d = SETTLE["d"]
-    t, v = read_series(out, "disk_v")
-    _, y = read_series(out, "disk_y")
-    _, x = read_series(out, "disk_x")
+    t, v = read_series(out, "disk_v_m_s")
+    _, y = read_series(out, "disk_y_m")
+    _, x = read_series(out, "disk_x_m")
     if len(t) >= 3 and t[-1] - t[-2] < 0.9 * (t[-2] - t[-3]):  # a shortened last step: its force is biased
         t, v, y, x = t[:-1], v[:-1], y[:-1], x[:-1]
     k = max(range(len(t)), key=lambda k: -v[k])
@@ -518,7 +518,7 @@ def fall_row(case, dh, out, s, text):
 
 
 def speed_at_times(out, times):
-    t, v = read_series(out, "disk_v")
+    t, v = read_series(out, "disk_v_m_s")
     res = {}
     for T in times:
         if T <= t[-1] + 1e-9:
@@ -538,7 +538,7 @@ def study_fall_partial(args):
             continue
         sp, t_end = speed_at_times(d / "out", times)
         summ = d / "out" / "fluid.summary.json"
-        t, v = read_series(d / "out", "disk_v")
+        t, v = read_series(d / "out", "disk_v_m_s")
         k = max(range(len(t)), key=lambda k: -v[k])
         rows[m.group(1)] = {"dh": int(m.group(1)), "t_end": t_end, "speed_at": sp, "complete": summ.exists(),
                             "steps": len(t), "u_max_so_far": -v[k], "t_of_max": t[k],
@@ -988,7 +988,7 @@ def d2_figures(out, periods=3):
     the last `periods` c_L periods of the run."""
     t, cd = read_series(out, "cylinder_cd")
     _, cl = read_series(out, "cylinder_cl")
-    _, dp = read_series(out, "dp")
+    _, dp = read_series(out, "dp_Pa")
     if len(t) >= 3 and t[-1] - t[-2] < 0.9 * (t[-2] - t[-3]):
         t, cd, cl, dp = t[:-1], cd[:-1], cl[:-1], dp[:-1]
     ups = [t[k - 1] + (t[k] - t[k - 1]) * (-cl[k - 1]) / (cl[k] - cl[k - 1]) for k in range(1, len(t)) if cl[k - 1] < 0 <= cl[k]]

@@ -86,7 +86,7 @@ def analyse_2d2(out, t_from):
     Δp at half a period after each Cl maximum (Schäfer & Turek 1996: t0 = max Cl, Δp(t0 + 1/(2f)))."""
     t, cd = ibm.read_series(out, "cylinder_cd")
     _, cl = ibm.read_series(out, "cylinder_cl")
-    _, dp = ibm.read_series(out, "dp")
+    _, dp = ibm.read_series(out, "dp_Pa")
     k0 = next(k for k in range(len(t)) if t[k] >= t_from)
     up = [t[k - 1] + (t[k] - t[k - 1]) * (-cl[k - 1]) / (cl[k] - cl[k - 1]) for k in range(k0 + 1, len(t)) if cl[k - 1] < 0 <= cl[k]]
     if len(up) < 3:
@@ -113,7 +113,7 @@ def study(args):
                    "steps": s["steps"], "wall_s": s["_wall_s"], "cpu_s": s.get("cpu_time_s", float("nan")),
                    "load": os.getloadavg()[0], "ratio": args.ratio if stretch else 1.0, "width": args.width if stretch else None}
             if args.case == "2d1":
-                for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp")):
+                for k, col in (("cd", "cylinder_cd"), ("cl", "cylinder_cl"), ("dp", "dp_Pa")):
                     row[k] = ibm.tail_mean(out, col)
                     row[k + "_err_pct"] = 100 * (row[k] / REF_2D1[k] - 1)
                 row["steady_t"] = s.get("steady_time")

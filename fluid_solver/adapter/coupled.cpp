@@ -416,8 +416,9 @@ void CoupledFluid::start_up() {
 void CoupledFluid::begin_windows() {
   const std::size_t n = sf_.size();
   xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n);
-  const std::vector<std::string> csv_cols{"t", "t_s", "window", "iterations", "force_on_fluid_x_nd", "force_on_fluid_y_nd",
-                                          "max_marker_displacement_nd", "slip_error", "drag", "lift",
+  // SI, the unit in each name (docs/conventions.md "Units in output files"); run_windows converts
+  const std::vector<std::string> csv_cols{"t_s", "window", "iterations", "force_on_fluid_x_N_m", "force_on_fluid_y_N_m",
+                                          "max_marker_displacement_m", "slip_error_m_s", "drag_N_m", "lift_N_m",
                                           "force_on_structure_x_N_m", "force_on_structure_y_N_m"};
   std::uint64_t csv_resume_bytes = 0;
   if (resume_) {  // the rest of the checkpoint: the IBM, then the loop
@@ -430,6 +431,8 @@ void CoupledFluid::begin_windows() {
   if (resume_) csv_.emplace(io::CsvWriter::resume(csv_path, csv_cols, csv_resume_bytes));
   else csv_.emplace(csv_path, csv_cols);
   run_->defer_output(true);  // frames and monitors of accepted windows only (written below)
+  // the progress line's end: what the coupler runs (windows x window), not [fluid.time] end_time
+  run_->set_progress_end_time(participant_->window_length() * double(participant_->windows()));
   if (resume_) {
     solver().restore_state(resumed_flow_);
     run_->resume(out_, resumed_run_);
@@ -544,9 +547,9 @@ void CoupledFluid::run_windows() {
     const auto F = total_force(surfaces_);
     recent_force_[std::size_t(windows_done_ - 1) % kRing] = {F[0], F[1]};
     const auto load = forcing_->ib().composite_load_nd();  // fixed bodies + the structure, on the body
-    csv_->row({S.time(), S.time() * T0, double(window), double(iteration + 1), F[0], F[1], max_disp_,
-               forcing_->ib().slip_error(), load[0] * force_unit_N_m, load[1] * force_unit_N_m,
-               -force_unit_N_m * F[0], -force_unit_N_m * F[1]});  // the reaction on the structure, per metre of depth
+    csv_->row({S.time() * T0, double(window), double(iteration + 1), force_unit_N_m * F[0], force_unit_N_m * F[1],
+               ref.length_m * max_disp_, ref.velocity_m_s * forcing_->ib().slip_error(), load[0] * force_unit_N_m,
+               load[1] * force_unit_N_m, -force_unit_N_m * F[0], -force_unit_N_m * F[1]});  // the reaction on the structure, per metre of depth
     if (policy_.due(p.window(), p.windows()) && p.coupling_ongoing()) save_checkpoint(p.window());
     output_s_ += io::since(t1);
   }
@@ -573,7 +576,7 @@ void CoupledFluid::finish() {
   forcing_->extra["scheme"] = scheme_name(p.scheme());
   {  // the composite body's drag and lift over the accepted windows, from the CSV (it holds them across a restart)
     csv_.reset();  // flushed and closed
-    const auto c = read_csv_columns(out_ / (name_ + "_interface.csv"), {"t_s", "drag", "lift"});
+    const auto c = read_csv_columns(out_ / (name_ + "_interface.csv"), {"t_s", "drag_N_m", "lift_N_m"});
     const double from = c[0].empty() ? 0.0 : c[0].back() * (1.0 - forcing_->ib().options().stats_window);
     forcing_->extra_headline["drag"] = io::periodic_json(io::periodic_stats(c[0], c[1], from), "N/m");
     forcing_->extra_headline["lift"] = io::periodic_json(io::periodic_stats(c[0], c[2], from), "N/m");

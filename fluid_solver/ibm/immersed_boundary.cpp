@@ -297,22 +297,26 @@ void ImmersedBoundary::end_step(const FlowView& flow) {
   ++steps_;
   const double w = acc_dt_ > 0 ? 1.0 / acc_dt_ : 0.0;
   row_.clear();
-  row_.insert(row_.end(), {flow.t, double(flow.step), flow.dt});
+  // The CSV row in SI (OutputUnits, docs/conventions.md "Units in output files"); the series kept
+  // for the summary stay in the fluid's units.
+  const double L = units_.length_m, U = units_.velocity_m_s, T = units_.time_s(), F = units_.force_N_m();
+  row_.insert(row_.end(), {T * flow.t, double(flow.step), T * flow.dt});
   for (std::size_t i = 0; i < bodies_.size(); ++i) {
     const RigidBody& b = *bodies_[i];
-    BodyLoad& L = loads_[i];
-    L.fx = acc_[i][0] * w;
-    L.fy = acc_[i][1] * w;
-    L.torque = acc_[i][2] * w;
+    BodyLoad& ld = loads_[i];
+    ld.fx = acc_[i][0] * w;
+    ld.fy = acc_[i][1] * w;
+    ld.torque = acc_[i][2] * w;
     const double q = 0.5 * b.reference_velocity * b.reference_velocity * b.reference_length;  // ½ρU²L, ρ_f = 1
-    L.cd = L.fx / q;
-    L.cl = L.fy / q;
+    ld.cd = ld.fx / q;
+    ld.cl = ld.fy / q;
     acc_[i] = {0, 0, 0};
-    if (!std::isfinite(L.fx) || !std::isfinite(L.fy))
+    if (!std::isfinite(ld.fx) || !std::isfinite(ld.fy))
       throw NumericalError("IBM: non-finite force on body '" + b.name + "' at step " + std::to_string(flow.step) + ", t = " + std::to_string(flow.t));
-    cd_series_[i].push_back(L.cd);
-    cl_series_[i].push_back(L.cl);
-    row_.insert(row_.end(), {b.xc[0], b.xc[1], b.theta, b.uc[0], b.uc[1], b.omega, L.fx, L.fy, L.torque, L.cd, L.cl});
+    cd_series_[i].push_back(ld.cd);
+    cl_series_[i].push_back(ld.cl);
+    row_.insert(row_.end(), {L * b.xc[0], L * b.xc[1], b.theta, U * b.uc[0], U * b.uc[1], b.omega / T, F * ld.fx, F * ld.fy,
+                             F * L * ld.torque, ld.cd, ld.cl});
   }
   for (auto& s : surfaces_) {
     const double ws = s->acc_dt_ > 0 ? 1.0 / s->acc_dt_ : 0.0;
@@ -322,21 +326,21 @@ void ImmersedBoundary::end_step(const FlowView& flow) {
   }
   acc_dt_ = 0;
   t_series_.push_back(flow.t);
-  const auto F = composite_load_nd();
-  drag_series_.push_back(F[0]);
-  lift_series_.push_back(F[1]);
-  row_.insert(row_.end(), {F[0] * opt_.force_unit_N_m, F[1] * opt_.force_unit_N_m});
+  const auto composite = composite_load_nd();
+  drag_series_.push_back(composite[0]);
+  lift_series_.push_back(composite[1]);
+  row_.insert(row_.end(), {F * composite[0], F * composite[1]});
   const double slip = slip_error();
   slip_max_run_ = std::max(slip_max_run_, slip);
   const double slip_rel = slip_error_relative();
   slip_rel_max_run_ = std::max(slip_rel_max_run_, slip_rel);
   slip_rel_sum_ += slip_rel;
   slip_rms_sum_ += slip_rms_relative();
-  row_.push_back(slip);
+  row_.push_back(U * slip);
   if (opt_.dp_probes.size() == 4) {
     dp_last_ = probe_dp(flow.p);
     dp_series_.push_back(dp_last_);
-    row_.push_back(dp_last_);
+    row_.push_back(units_.pressure_Pa() * dp_last_);
   }
   if (csv_.is_open()) csv_.row(row_);
   else if (pending_rows_.size() < 100000) pending_rows_.push_back(row_);
@@ -344,12 +348,15 @@ void ImmersedBoundary::end_step(const FlowView& flow) {
 
 void ImmersedBoundary::open_csv(const std::string& dir) {
   if (csv_.is_open()) return;
-  std::vector<std::string> cols{"t", "step", "dt"};
+  // SI, the unit in each name (end_step converts); torque per metre of depth in N m/m, c_d and c_l
+  // are coefficients
+  std::vector<std::string> cols{"t_s", "step", "dt_s"};
   for (const auto& b : bodies_)
-    for (const char* c : {"x", "y", "theta", "u", "v", "omega", "fx", "fy", "torque", "cd", "cl"}) cols.push_back(b->name + "_" + c);
-  cols.insert(cols.end(), {"drag", "lift"});  // the composite body (composite_load_nd), N/m with [fluid.reference]
-  cols.push_back("slip_error");
-  if (opt_.dp_probes.size() == 4) cols.push_back("dp");
+    for (const char* c : {"x_m", "y_m", "theta_rad", "u_m_s", "v_m_s", "omega_rad_s", "fx_N_m", "fy_N_m", "torque_Nm_m", "cd", "cl"})
+      cols.push_back(b->name + "_" + c);
+  cols.insert(cols.end(), {"drag_N_m", "lift_N_m"});  // the composite body (composite_load_nd)
+  cols.push_back("slip_error_m_s");
+  if (opt_.dp_probes.size() == 4) cols.push_back("dp_Pa");
   std::filesystem::create_directories(dir);
   csv_ = io::CsvWriter(std::filesystem::path(dir) / (opt_.csv_name + ".csv"), cols);
   for (const auto& r : pending_rows_) csv_.row(r);
@@ -427,8 +434,10 @@ void ImmersedBoundary::add_summary(nlohmann::json& summary) const {
     j["cd_amplitude"] = cd.amplitude;
     j["cl_mean"] = cl.mean;
     j["cl_amplitude"] = cl.amplitude;
-    j["cl_frequency"] = cl.frequency;
-    j["strouhal"] = cl.frequency * b.reference_length / b.reference_velocity;
+    // no frequency (null) for a steady body or one without two up-crossings of c_l's mean
+    const bool periodic = !steady && cl.frequency > 0;
+    j["cl_frequency"] = periodic ? nlohmann::json(cl.frequency) : nlohmann::json();
+    j["strouhal"] = periodic ? nlohmann::json(cl.frequency * b.reference_length / b.reference_velocity) : nlohmann::json();
     j["cd_std_over_mean"] = cd.mean != 0 ? cd.std / std::fabs(cd.mean) : 0.0;
     j["stats_from_t"] = t_from;
     j["position"] = {b.xc[0], b.xc[1]};
@@ -440,7 +449,7 @@ void ImmersedBoundary::add_summary(nlohmann::json& summary) const {
     if (i == 0) {
       headline["cd"] = j["cd"];
       headline["cl"] = j["cl"];
-      if (!steady) { headline["cl_amplitude"] = cl.amplitude; headline["strouhal"] = j["strouhal"]; }
+      if (periodic) { headline["cl_amplitude"] = cl.amplitude; headline["strouhal"] = j["strouhal"]; }
       if (b.motion != MotionKind::fixed) headline["cd_std_over_mean"] = j["cd_std_over_mean"];
       if (b.motion == MotionKind::free) headline["body_speed"] = j["speed"];
     }

@@ -76,16 +76,24 @@ double FluidRun::next_dt() const {
   return dt;
 }
 
+// DIR/<name>_monitors.csv's columns: SI, the unit in each name (docs/conventions.md)
+static std::vector<std::string> monitor_columns(const std::vector<Monitor>& monitors) {
+  std::vector<std::string> cols{"t_s", "step"};
+  for (const auto& m : monitors)
+    cols.push_back(m.name + (m.field == "u" || m.field == "v" ? "_m_s" : m.field == "p" ? "_Pa" : "_1_s"));
+  return cols;
+}
+
 void FluidRun::begin(const fs::path& out_dir) {
   out_ = out_dir;
   fs::create_directories(out_);
   if (setup_.output.vtk) pvd_ = io::PvdSeries(out_, name_);
   if (!setup_.monitors.empty()) {
-    std::vector<std::string> cols{"t", "step"};
-    for (const auto& m : setup_.monitors) cols.push_back(m.name);
+    const std::vector<std::string> cols = monitor_columns(setup_.monitors);
     csv_ = io::CsvWriter(out_ / (name_ + "_monitors.csv"), cols);
   }
-  progress_ = std::make_unique<io::Progress>(name_ + ": ", setup_.time.end_time, 2.0, output_units().time_s());
+  progress_ = std::make_unique<io::Progress>(name_ + ": ", progress_end_time_ >= 0 ? progress_end_time_ : setup_.time.end_time, 2.0,
+                                            output_units().time_s());
   write_frame();
   write_monitors();
   next_output_t_ = solver_->time() + setup_.output.interval;
@@ -105,11 +113,11 @@ void FluidRun::resume(const fs::path& out_dir, const Progressed& s) {
     pvd_.resume(s.frames);
   }
   if (!setup_.monitors.empty()) {
-    std::vector<std::string> cols{"t", "step"};
-    for (const auto& m : setup_.monitors) cols.push_back(m.name);
+    const std::vector<std::string> cols = monitor_columns(setup_.monitors);
     csv_ = io::CsvWriter::resume(out_ / (name_ + "_monitors.csv"), cols, s.csv_bytes);
   }
-  progress_ = std::make_unique<io::Progress>(name_ + ": ", setup_.time.end_time, 2.0, output_units().time_s());
+  progress_ = std::make_unique<io::Progress>(name_ + ": ", progress_end_time_ >= 0 ? progress_end_time_ : setup_.time.end_time, 2.0,
+                                            output_units().time_s());
   next_output_t_ = s.next_output_t, last_frame_t_ = s.last_frame_t, last_dt_ = s.last_dt;
   max_div_ = s.max_div, max_div_rel_ = s.max_div_rel, step_wall_s_ = s.step_wall_s;
   frame_ = s.frame;
@@ -145,11 +153,20 @@ double FluidRun::sample(const std::string& field, double x, double y) const {
   return bilinear(omega, 0.0, 0.0, g.nx, g.ny);
 }
 
+// A monitor's value in SI: the unit of its field (OutputUnits)
+static double monitor_unit(const std::string& field, const OutputUnits& un) {
+  if (field == "u" || field == "v") return un.velocity_m_s;
+  if (field == "p") return un.pressure_Pa();
+  return un.rate_1_s();  // vorticity
+}
+
 void FluidRun::write_monitors() {
   if (!csv_.is_open()) return;
-  std::vector<double> row{solver_->time(), double(solver_->steps())};
-  for (const auto& m : setup_.monitors) row.push_back(sample(m.field, m.x, m.y));
-  csv_.row(row);
+  const OutputUnits un = output_units();
+  monitor_row_.clear();
+  monitor_row_.insert(monitor_row_.end(), {solver_->time() * un.time_s(), double(solver_->steps())});
+  for (const auto& m : setup_.monitors) monitor_row_.push_back(monitor_unit(m.field, un) * sample(m.field, m.x, m.y));
+  csv_.row(monitor_row_);
 }
 
 void FluidRun::write_frame() {
@@ -328,7 +345,9 @@ void FluidRun::finish(const std::string& status, const std::string& error) {
   d["last_dt"] = last_dt_;
   d["step_wall_time_s"] = step_wall_s_;
   d["ns_per_cell_step"] = S.steps() > 0 ? 1e9 * step_wall_s_ / (double(S.steps()) * g.nx * g.ny) : 0.0;
-  d["units"] = "nondimensional: lengths L0, velocities U0, time L0/U0, pressure rho_f U0^2";
+  d["final_time_s"] = S.time() * output_units().time_s();
+  d["units"] = "keys named with a unit (_s, _m, _N_m) and objects with a \"unit\" are SI; the others (final_time, last_dt, "
+               "monitors, ibm) are nondimensional: lengths L0, velocities U0, time L0/U0, pressure rho_f U0^2 (reference)";
   if (setup_.reference.given)
     d["reference"] = {{"length_m", setup_.reference.length_m},
                       {"velocity_m_s", setup_.reference.velocity_m_s},

@@ -456,8 +456,8 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
                           {"final", sx.final},
                           {"mean", sx.mean},
                           {"amplitude", sx.amplitude},
-                          {"frequency_hz", sx.frequency_hz},  // 0: no oscillation, or a ripple below the threshold
-                          {"frequency_threshold", "0 Hz (none) when the amplitude is below 0.5 % of |mean|"},
+                          {"frequency_hz", sx.frequency_hz > 0 ? nlohmann::json(sx.frequency_hz) : nlohmann::json()},  // null: no oscillation, or a ripple below the threshold
+                          {"ripple_threshold", ripple_threshold}, {"frequency_threshold", "null (none) when the amplitude is below 0.5 % of |mean|"},
                           {"max", *std::max_element(tip_ux.begin(), tip_ux.end())},
                           {"min", *std::min_element(tip_ux.begin(), tip_ux.end())},
                           {"uy_final", sy.final},

@@ -548,9 +548,10 @@ def tip_stats(t, ux, uy, fraction):
     up = np.flatnonzero((x[:-1] - m < 0) & (x[1:] - m >= 0))
     ts = t[sel]
     ripple = 0.5 * (x.max() - x.min()) < 0.005 * abs(m)  # no frequency below 0.5 % of |mean| (as series_stats)
-    f = (len(up) - 1) / (ts[up[-1]] - ts[up[0]]) if len(up) >= 3 and not ripple else 0.0
+    f = float((len(up) - 1) / (ts[up[-1]] - ts[up[0]])) if len(up) >= 3 and not ripple else None  # JSON null
     return {"watch": "tip", "final": float(ux[-1]), "mean": m, "amplitude": float(0.5 * (x.max() - x.min())),
-            "frequency_hz": float(f), "frequency_threshold": "0 Hz (none) when the amplitude is below 0.5 % of |mean|",
+            "frequency_hz": f, "ripple_threshold": 0.005,
+            "frequency_threshold": "null (none) when the amplitude is below 0.5 % of |mean|",
             "max": float(ux.max()), "min": float(ux.min()),
             "uy_final": float(uy[-1]), "uy_mean": float(uy[sel].mean()),
             "stats_from_s": float(t[-1] * (1 - fraction)), "units": "m (x displacement of the tip), Hz"}

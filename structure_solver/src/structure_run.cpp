@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "io/periodic.hpp"
 #include "fsi/structure/analytic.hpp"
 
 namespace fsi::structure {
@@ -13,7 +14,8 @@ namespace {
 using io::fmt;
 
 // Watch statistics over the periodic state (Turek & Hron 2006): mean ± amplitude = (max + min)/2 ±
-// (max − min)/2, frequency from the upward crossings of the mean (linearly interpolated).
+// (max − min)/2, frequency from the upward crossings of the mean (linearly interpolated); none (JSON
+// null) with fewer than two crossings or for a ripple below io::default_ripple_threshold of the magnitude.
 struct SeriesStats {
   double mean = 0, amplitude = 0, frequency_Hz = 0;
   int crossings = 0;
@@ -36,8 +38,12 @@ SeriesStats series_stats(const std::vector<double>& t, const std::vector<double>
       ++r.crossings;
     }
   }
-  if (r.crossings >= 2) r.frequency_Hz = (r.crossings - 1) / (last - first);
+  const bool ripple = r.amplitude < io::default_ripple_threshold * std::max(std::abs(hi), std::abs(lo));
+  if (r.crossings >= 2 && !ripple) r.frequency_Hz = (r.crossings - 1) / (last - first);
   return r;
+}
+nlohmann::json frequency_json(const SeriesStats& s) {
+  return s.frequency_Hz > 0 ? nlohmann::json(s.frequency_Hz) : nlohmann::json();
 }
 }  // namespace
 
@@ -267,12 +273,13 @@ void StructureRun::run() {
         const std::string key = std::string(comp);
         w[name][key + "_mean_m"] = st.mean;
         w[name][key + "_amplitude_m"] = st.amplitude;
-        w[name][key + "_frequency_Hz"] = st.frequency_Hz;
+        w[name][key + "_frequency_Hz"] = frequency_json(st);
+        w[name][key + "_ripple_threshold"] = io::default_ripple_threshold;
         w[name][key + "_periods"] = std::max(0, st.crossings - 1);
         if (cfg_.watches[i].linear_fit) {
           h[name + "_" + key + "_mean_m"] = st.mean;
           h[name + "_" + key + "_amplitude_m"] = st.amplitude;
-          h[name + "_" + key + "_frequency_Hz"] = st.frequency_Hz;
+          h[name + "_" + key + "_frequency_Hz"] = frequency_json(st);
         }
       }
     }

@@ -144,7 +144,7 @@ TEST(BenchmarkScenes, TheScenesParse) {
 }
 
 // CFD1 at D/h = 10 (250 x 41 cells) to t = 10 s: the composite body's drag and lift in the CSV are
-// 1000 (ρ_f U0² L0 in N/m) times the sum of the two bodies' loads, row by row, and the summary's
+// the sum of the two bodies' loads in N/m, row by row, the cylinder's in N/m matches its c_d, and the summary's
 // steady drag and lift lie within a loose band of the published 14.29 / 1.119 N/m.
 TEST(BenchmarkScenes, Cfd1CoarseCompositeDragIsTheSumOfItsParts) {
   std::ifstream in(src + "/configs/turek_hron/cfd1.toml");
@@ -167,11 +167,15 @@ TEST(BenchmarkScenes, Cfd1CoarseCompositeDragIsTheSumOfItsParts) {
   const auto out = tmp("cfd1");
   ASSERT_EQ(run.run(out), 0);
   const auto c = read_csv(out / "fluid_bodies.csv");
-  ASSERT_GT(c.at("t").size(), 50u);
-  for (std::size_t k = 0; k < c.at("t").size(); ++k) {
-    const double fx = c.at("cylinder_fx")[k] + c.at("flag_fx")[k], fy = c.at("cylinder_fy")[k] + c.at("flag_fy")[k];
-    EXPECT_NEAR(c.at("drag")[k], 1000.0 * fx, 1e-9 * std::max(1.0, std::abs(1000.0 * fx)));
-    EXPECT_NEAR(c.at("lift")[k], 1000.0 * fy, 1e-9 * std::max(1.0, std::abs(1000.0 * fy)));
+  ASSERT_GT(c.at("t_s").size(), 50u);
+  for (std::size_t k = 0; k < c.at("t_s").size(); ++k) {  // SI columns: the composite is the sum of its parts in N/m
+    const double fx = c.at("cylinder_fx_N_m")[k] + c.at("flag_fx_N_m")[k], fy = c.at("cylinder_fy_N_m")[k] + c.at("flag_fy_N_m")[k];
+    EXPECT_NEAR(c.at("drag_N_m")[k], fx, 1e-9 * std::max(1.0, std::abs(fx)));
+    EXPECT_NEAR(c.at("lift_N_m")[k], fy, 1e-9 * std::max(1.0, std::abs(fy)));
+    // and in N/m, not in the fluid's units: c_d = F_x / (1/2 rho_f U_mean^2 D), rho_f = 1000 kg/m^3,
+    // U_mean = 0.2 m/s, D = 0.1 m (cfd1.toml's cylinder)
+    const double q_N_m = 0.5 * 1000.0 * 0.2 * 0.2 * 0.1;
+    EXPECT_NEAR(c.at("cylinder_fx_N_m")[k], q_N_m * c.at("cylinder_cd")[k], 1e-9 * std::max(1.0, std::abs(q_N_m * c.at("cylinder_cd")[k])));
   }
   std::ifstream sj(out / "fluid.summary.json");
   const auto s = nlohmann::json::parse(sj);

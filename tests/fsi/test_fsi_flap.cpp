@@ -84,21 +84,22 @@ TEST(CoupledFlap, ImplicitCoarseFlapDeflectsConservesTheForceAndLeavesNoProcess)
   EXPECT_GE(double(r.summary["coupling_iterations_mean"]), 1.0);
   EXPECT_LT(double(r.summary["coupling_iterations_mean"]), 10.0);
 
-  // the exchanged force, every window: F_structure = -rho_f U0^2 L0 * depth * sum_l F_l dV_l
+  // the exchanged force, every window: F_structure = -depth * (the fluid's force on itself in N/m,
+  // rho_f U0^2 L0 sum_l F_l dV_l, written by the fluid in SI)
   const Table fl = read_csv(r.out / "fluid_interface.csv"), st = read_csv(r.out / "structure_watch.csv");
   ASSERT_EQ(fl.rows.size(), 200u);
   ASSERT_EQ(st.rows.size(), 200u);
-  const double scale = 1000.0 * 2e-2 * 2e-2 * 1e-2 * 1.0;  // N per nondimensional force, 1 m deep
+  const double scale = 1.0;  // N per N/m: the structure is 1 m deep
   double fmax = 0;
-  for (auto& row : fl.rows) fmax = std::max(fmax, std::hypot(row[fl.col("force_on_fluid_x_nd")], row[fl.col("force_on_fluid_y_nd")]));
+  for (auto& row : fl.rows) fmax = std::max(fmax, std::hypot(row[fl.col("force_on_fluid_x_N_m")], row[fl.col("force_on_fluid_y_N_m")]));
   // the CSV files carry 10 significant digits: agreement to 1e-9 of the largest force is round-off
   const double tol = 1e-9 * scale * fmax;
   for (std::size_t k = 0; k < 200; ++k) {
     ASSERT_EQ(fl.rows[k][fl.col("window")], st.rows[k][st.col("window")]);
-    EXPECT_NEAR(st.rows[k][st.col("load_x_N")], -scale * fl.rows[k][fl.col("force_on_fluid_x_nd")], tol) << k;
-    EXPECT_NEAR(st.rows[k][st.col("load_y_N")], -scale * fl.rows[k][fl.col("force_on_fluid_y_nd")], tol) << k;
+    EXPECT_NEAR(st.rows[k][st.col("load_x_N")], -scale * fl.rows[k][fl.col("force_on_fluid_x_N_m")], tol) << k;
+    EXPECT_NEAR(st.rows[k][st.col("load_y_N")], -scale * fl.rows[k][fl.col("force_on_fluid_y_N_m")], tol) << k;
   }
-  EXPECT_GT(fmax, 1.0);  // the flap is loaded (nondimensional force ~ the drag)
+  EXPECT_GT(fmax, 1000.0 * 2e-2 * 2e-2 * 1e-2);  // the flap is loaded: above rho_f U0^2 L0 (1 nondimensional unit ~ the drag)
   EXPECT_TRUE(no_process_left(r.out));
   if (!::testing::Test::HasFailure()) fs::remove_all(r.out);
 }
@@ -133,8 +134,8 @@ TEST(CoupledFlap, ExplicitDivergenceIsDetectedAndStoppedWithoutNaN) {
   const Table fl = read_csv(r.out / "fluid_interface.csv"), st = read_csv(r.out / "structure_watch.csv");
   std::vector<double> force_swing, tip_swing;
   for (std::size_t k = 1; k < fl.rows.size(); ++k)
-    force_swing.push_back(std::hypot(fl.rows[k][fl.col("force_on_fluid_x_nd")] - fl.rows[k - 1][fl.col("force_on_fluid_x_nd")],
-                                     fl.rows[k][fl.col("force_on_fluid_y_nd")] - fl.rows[k - 1][fl.col("force_on_fluid_y_nd")]));
+    force_swing.push_back(std::hypot(fl.rows[k][fl.col("force_on_fluid_x_N_m")] - fl.rows[k - 1][fl.col("force_on_fluid_x_N_m")],
+                                     fl.rows[k][fl.col("force_on_fluid_y_N_m")] - fl.rows[k - 1][fl.col("force_on_fluid_y_N_m")]));
   for (std::size_t k = 1; k < st.rows.size(); ++k)
     tip_swing.push_back(std::hypot(st.rows[k][st.col("A_ux_m")] - st.rows[k - 1][st.col("A_ux_m")],
                                    st.rows[k][st.col("A_uy_m")] - st.rows[k - 1][st.col("A_uy_m")]));
@@ -169,12 +170,12 @@ TEST(CoupledFlap, ImplicitParallelCoarseFlapReachesTheSerialDeflection) {
   const Table fl = read_csv(r.out / "fluid_interface.csv"), st = read_csv(r.out / "structure_watch.csv");
   ASSERT_EQ(fl.rows.size(), 200u);
   ASSERT_EQ(st.rows.size(), 200u);
-  const double scale = 1000.0 * 2e-2 * 2e-2 * 1e-2 * 1.0;
+  const double scale = 1.0;  // N per N/m: 1 m deep
   double fmax = 0, worst = 0;
-  for (auto& row : fl.rows) fmax = std::max(fmax, std::hypot(row[fl.col("force_on_fluid_x_nd")], row[fl.col("force_on_fluid_y_nd")]));
+  for (auto& row : fl.rows) fmax = std::max(fmax, std::hypot(row[fl.col("force_on_fluid_x_N_m")], row[fl.col("force_on_fluid_y_N_m")]));
   for (std::size_t k = 1; k < 200; ++k) {  // window 0 starts the structure from zero load
-    const double dx = st.rows[k][st.col("load_x_N")] + scale * fl.rows[k][fl.col("force_on_fluid_x_nd")];
-    const double dy = st.rows[k][st.col("load_y_N")] + scale * fl.rows[k][fl.col("force_on_fluid_y_nd")];
+    const double dx = st.rows[k][st.col("load_x_N")] + scale * fl.rows[k][fl.col("force_on_fluid_x_N_m")];
+    const double dy = st.rows[k][st.col("load_y_N")] + scale * fl.rows[k][fl.col("force_on_fluid_y_N_m")];
     worst = std::max(worst, std::hypot(dx, dy) / (scale * fmax));
   }
   EXPECT_LT(worst, 5e-3) << "largest mismatch of the exchanged total force against the fluid's own force";

@@ -12,7 +12,16 @@ read with Python's XML parser (scripts/fsi_output.py) and must overlay as writte
   - the fluid's speed is that of the inflow in m/s (u_max = 1.5 U0 = 0.03 m/s, so the largest
     |u| lies between 0.02 and 0.1 m/s), and the structure's displacement_m array at its last
     frame equals the watch point's displacement in structure_watch.csv;
-  - array names carry units and are the same across solvers (displacement_m, velocity_m_s).
+  - array names carry units and are the same across solvers (displacement_m, velocity_m_s);
+  - the CSVs are SI with the unit in every column name: fluid_interface.csv, fluid_bodies.csv and
+    fluid_monitors.csv (a probe upstream of the flap is added to the scene) are on the structure's
+    time axis in s (structure_watch.csv, coupling.csv), the probe reads the inflow in m/s, the
+    interface force in N/m times the 1 m depth is the structure's load in N, the bodies CSV holds
+    the interface CSV's drag at each window, and the summary's drag/lift (N/m) are those columns'
+    (max + min)/2 over the statistics window;
+  - the summary reports no frequency (null, with the threshold) for the tip's ripple below the
+    threshold, and the fluid's progress line ends at the coupled run's end (windows x window =
+    0.045 s), not at [fluid.time] end_time (20 T0 = 10 s in the shortened scene).
 Then scripts/plot_run.py must write flow.png, flow.gif, flap_tip.png, forces.png, coupling.png and
 timing.png from that folder. No empty folders are left in it.
 Usage: test_output_units.py BIN_DIR SOURCE_DIR
@@ -44,6 +53,10 @@ def scene_text():
     for a, b in edits:
         assert text.count(a) == 1, f"flap_coarse_test.toml changed: '{a}'"
         text = text.replace(a, b)
+    # a probe of u upstream of the flap (x = 0.5 L0, mid-height): fluid_monitors.csv
+    assert "\n[fluid.output]\n" in text
+    text = text.replace("\n[fluid.output]\n", '\n[[fluid.monitor]]\nname = "u_inflow"\nfield = "u"\nx = 0.5\ny = 0.75\n'
+                        "\n[fluid.output]\n", 1)
     return text
 
 
@@ -58,6 +71,7 @@ class OutputUnits(unittest.TestCase):
         r = subprocess.run([os.path.join(BIN, "fsi-launch"), scene, "--out", cls.out, "--bin-dir", BIN, "--root", SRC,
                             "--timeout", "300"], capture_output=True, text=True)
         assert r.returncode == 0, r.stdout + r.stderr
+        cls.log = r.stdout + r.stderr
 
     @classmethod
     def tearDownClass(cls):
@@ -116,6 +130,83 @@ class OutputUnits(unittest.TestCase):
         self.assertLess(np.hypot(ref[tip, 0] - px, ref[tip, 1] - py), 1e-9)
         self.assertGreater(abs(w["A_ux_m"][k]), 1e-9)  # the flap has moved
         self.assertAlmostEqual(u[tip, 0], w["A_ux_m"][k], delta=1e-6 * abs(w["A_ux_m"][k]) + 1e-15)
+
+    def csv(self, name):
+        return fo.read_csv(os.path.join(self.out, name))
+
+    def test_every_csv_names_its_units(self):
+        # a column is a count/index/coefficient or carries a unit suffix
+        unitless = {"step", "window", "iterations", "residual", "nodes", "fragment_id", "anchored", "detached", "cd", "cl",
+                    "damage", "broken_bonds"}
+        units = ("_s", "_m", "_m_s", "_N", "_N_m", "_Pa", "_1_s", "_rad", "_rad_s", "_J", "_kg", "_Nm_m")
+        csvs = [f for f in os.listdir(self.out) if f.endswith(".csv")]
+        for name in ("fluid_interface.csv", "fluid_bodies.csv", "fluid_monitors.csv", "structure_watch.csv", "coupling.csv"):
+            self.assertIn(name, csvs)
+        for name in csvs:
+            for col in self.csv(name):
+                base = col.rsplit("_", 1)[-1] if col.endswith(("_cd", "_cl")) else col
+                self.assertTrue(base in unitless or col.endswith(units), f"{name}: column '{col}' names no unit")
+                self.assertFalse(col.endswith("_nd"), f"{name}: column '{col}' is in the fluid's units")
+
+    def test_fluid_csvs_share_the_structures_time_axis_in_seconds(self):
+        fi, st, cp = self.csv("fluid_interface.csv"), self.csv("structure_watch.csv"), self.csv("coupling.csv")
+        self.assertEqual(len(fi["t_s"]), 30)
+        np.testing.assert_allclose(fi["t_s"], st["t_s"], rtol=1e-9, atol=0)
+        np.testing.assert_allclose(fi["t_s"], cp["time_s"], rtol=1e-9, atol=0)
+        self.assertAlmostEqual(fi["t_s"][-1], 30 * 1.5e-3, places=12)
+        window_t = np.concatenate([[0.0], cp["time_s"]])
+        for name, c in (("fluid_bodies.csv", self.csv("fluid_bodies.csv")), ("fluid_monitors.csv", self.csv("fluid_monitors.csv"))):
+            self.assertGreaterEqual(len(c["t_s"]), 2, name)
+            self.assertAlmostEqual(c["t_s"][-1], 30 * 1.5e-3, places=12, msg=name)
+            for t in c["t_s"]:  # every row at a window's end, in s (in T0 it would be 2x)
+                self.assertLess(np.min(np.abs(window_t - t)), 1e-12, f"{name}: t_s = {t} is not a window's time in s")
+
+    def test_fluid_csv_values_are_si(self):
+        m = self.csv("fluid_monitors.csv")
+        u = m["u_inflow_m_s"][1:]  # the probe upstream: the parabolic inflow (u_max 1.5 U0 = 0.03 m/s) in m/s, not in U0
+        self.assertTrue(np.all((u > 0.01) & (u < 0.035)), u)
+        fi, st = self.csv("fluid_interface.csv"), self.csv("structure_watch.csv")
+        # the reaction: the structure's load in N = the fluid's force in N/m x 1 m depth (thickness_m)
+        f = np.hypot(fi["force_on_structure_x_N_m"], fi["force_on_structure_y_N_m"]).max()
+        self.assertGreater(f, 1e-4)  # loaded: ~ rho_f U0^2 L0 = 4e-3 N/m (in the fluid's units it would be ~ 1)
+        self.assertLess(f, 1e-1)
+        np.testing.assert_allclose(st["load_x_N"][1:], fi["force_on_structure_x_N_m"][1:], rtol=0, atol=1e-9 * f)
+        np.testing.assert_allclose(fi["force_on_fluid_x_N_m"], -fi["force_on_structure_x_N_m"], rtol=1e-9, atol=0)
+        # the bodies CSV holds the interface CSV's drag at each window (its last row there: the accepted iterate)
+        b = self.csv("fluid_bodies.csv")
+        last = {t: k for k, t in enumerate(b["t_s"])}
+        for t, d in zip(fi["t_s"], fi["drag_N_m"]):
+            k = min(last, key=lambda x: abs(x - t))
+            self.assertLess(abs(k - t), 1e-12)
+            self.assertAlmostEqual(b["drag_N_m"][last[k]], d, delta=1e-9 * abs(d))
+        self.assertTrue(np.all(b["dt_s"] > 0) and np.all(b["dt_s"] <= 1.5e-3 * (1 + 1e-9)))  # steps in s, window 1.5 ms
+
+    def test_summary_forces_match_the_csv(self):
+        s = fo.read_summary(self.out)
+        fi = self.csv("fluid_interface.csv")
+        for key, col in (("drag", "drag_N_m"), ("lift", "lift_N_m")):
+            h = s[key]
+            self.assertEqual(h["unit"], "N/m")
+            sel = fi["t_s"] >= h["from"] - 1e-12
+            self.assertAlmostEqual(h["mean"], 0.5 * (fi[col][sel].max() + fi[col][sel].min()), delta=1e-8 * abs(h["mean"]))
+
+    def test_no_frequency_below_the_ripple_threshold(self):
+        # 45 ms: the tip has not oscillated twice, so no frequency anywhere is a number: null, never 0
+        s = fo.read_summary(self.out)
+        for key in ("tip", "u_x", "u_y", "drag", "lift"):
+            h = s[key]
+            self.assertIn("ripple_threshold", h, key)
+            f = h["frequency_hz"]
+            self.assertTrue(f is None or f > 0, f"{key}: frequency_hz = {f!r} (no frequency is null)")
+            scale = abs(h["mean"]) if key == "tip" else max(abs(h["max"]), abs(h["min"]))
+            if h["amplitude"] < h["ripple_threshold"] * scale:
+                self.assertIsNone(f, f"{key}: a ripple of {h['amplitude']} on {scale} has a frequency")
+        self.assertIsNone(s["tip"]["frequency_hz"])
+
+    def test_progress_line_ends_at_the_coupled_end(self):
+        lines = [ln for ln in self.log.splitlines() if "fluid: t = " in ln]
+        self.assertTrue(lines, self.log[-2000:])
+        self.assertIn("/ 0.045 s", lines[-1])  # windows x window, not [fluid.time] end_time = 20 T0 = 10 s
 
     def test_plots_and_no_empty_folders(self):
         r = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "scripts", "plot_run.py"), self.out],

@@ -68,24 +68,24 @@ std::vector<double> tip_uy(const CoupledRun& r, bool beam) {
 
 // The composite body's drag and lift in fluid_interface.csv, every accepted window, against the
 // parts: the cylinder's load in fluid_bodies.csv (its last row at that time: the accepted iterate)
-// and the flag's, the reaction to the structure's force on the fluid; 1000 N/m per unit (ρ_f U0² L0).
+// and the flag's, the reaction to the structure's force on the fluid; both files in SI (N/m, s).
 void expect_composite_is_the_sum(const CoupledRun& r) {
   const Table fi = read_csv(r.out / "fluid_interface.csv"), fb = read_csv(r.out / "fluid_bodies.csv");
   ASSERT_GT(fi.rows.size(), 10u);
   std::map<double, std::size_t> last_row;  // time -> the last bodies row at it
-  for (std::size_t k = 0; k < fb.rows.size(); ++k) last_row[fb.rows[k][fb.col("t")]] = k;
+  for (std::size_t k = 0; k < fb.rows.size(); ++k) last_row[fb.rows[k][fb.col("t_s")]] = k;
   std::size_t checked = 0;
   for (auto& row : fi.rows) {
-    const auto it = last_row.find(row[fi.col("t")]);
+    const auto it = last_row.find(row[fi.col("t_s")]);
     if (it == last_row.end()) continue;
     const auto& b = fb.rows[it->second];
-    const double fx = 1000.0 * (b[fb.col("cylinder_fx")] - row[fi.col("force_on_fluid_x_nd")]);
-    const double fy = 1000.0 * (b[fb.col("cylinder_fy")] - row[fi.col("force_on_fluid_y_nd")]);
+    const double fx = b[fb.col("cylinder_fx_N_m")] - row[fi.col("force_on_fluid_x_N_m")];
+    const double fy = b[fb.col("cylinder_fy_N_m")] - row[fi.col("force_on_fluid_y_N_m")];
     // 10 significant digits in the CSV files
-    EXPECT_NEAR(row[fi.col("drag")], fx, 1e-8 * std::max(1.0, std::abs(fx)));
-    EXPECT_NEAR(row[fi.col("lift")], fy, 1e-8 * std::max(1.0, std::abs(fy)) + 1e-8 * std::abs(fx));
+    EXPECT_NEAR(row[fi.col("drag_N_m")], fx, 1e-8 * std::max(1.0, std::abs(fx)));
+    EXPECT_NEAR(row[fi.col("lift_N_m")], fy, 1e-8 * std::max(1.0, std::abs(fy)) + 1e-8 * std::abs(fx));
     // the bodies CSV holds the same composite in its own columns
-    EXPECT_NEAR(b[fb.col("drag")], row[fi.col("drag")], 1e-8 * std::max(1.0, std::abs(fx)));
+    EXPECT_NEAR(b[fb.col("drag_N_m")], row[fi.col("drag_N_m")], 1e-8 * std::max(1.0, std::abs(fx)));
     ++checked;
   }
   EXPECT_GT(checked, fi.rows.size() / 2);

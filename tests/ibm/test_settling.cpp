@@ -83,7 +83,8 @@ TEST(SettlingDisk, ConsistencyCheckReMaxAgainstTheQuoted17_27AtDOverH8) {
   const fs::path out = fsi::testing::scratch_dir("fsi_test_ibm_settling");
   ASSERT_EQ(run.run(out), 0);
   auto c = read_csv(out / "fluid_bodies.csv");
-  const auto &t = c["t"], &v = c["disk_v"], &x = c["disk_x"], &y = c["disk_y"];
+  // the scene has no [fluid.reference]: the CSV's SI columns hold its numbers as computed (L0 = 1 m, U0 = 1 m/s)
+  const auto &t = c["t_s"], &v = c["disk_v_m_s"], &x = c["disk_x_m"], &y = c["disk_y_m"];
   ASSERT_GT(t.size(), 100u);
   std::size_t k = 0;
   for (std::size_t j = 0; j < v.size(); ++j)

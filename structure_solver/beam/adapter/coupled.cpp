@@ -22,7 +22,7 @@ namespace fsi::beam_app {
 namespace {
 // Statistics of a sampled series over t >= t_from (the PD participant's `tip` headline keys):
 // final, mean, amplitude (max − min)/2, extremes, and the dominant frequency from the upward
-// crossings of the mean (0 with fewer than three).
+// crossings of the mean (null with fewer than three, or for a ripple below the threshold).
 nlohmann::json series_json(const std::vector<double>& t, const std::vector<double>& x, double t_from) {
   std::size_t i0 = 0;
   while (i0 + 1 < t.size() && t[i0] < t_from) ++i0;
@@ -36,9 +36,10 @@ nlohmann::json series_json(const std::vector<double>& t, const std::vector<doubl
   }
   // no frequency for a ripple below 0.5 % of |mean| (as the PD participant's series_stats)
   const bool ripple = 0.5 * (hi - lo) < io::default_ripple_threshold * std::abs(mean);
-  const double f = up.size() >= 3 && !ripple ? double(up.size() - 1) / (up.back() - up.front()) : 0.0;
+  const nlohmann::json f = up.size() >= 3 && !ripple ? nlohmann::json(double(up.size() - 1) / (up.back() - up.front())) : nlohmann::json();
   return {{"final", x.back()}, {"mean", mean}, {"amplitude", 0.5 * (hi - lo)}, {"frequency_hz", f},
-          {"frequency_threshold", "0 Hz (none) when the amplitude is below 0.5 % of |mean|"},
+          {"ripple_threshold", io::default_ripple_threshold},
+          {"frequency_threshold", "null (none) when the amplitude is below 0.5 % of |mean|"},
           {"max", *std::max_element(x.begin(), x.end())}, {"min", *std::min_element(x.begin(), x.end())}};
 }
 

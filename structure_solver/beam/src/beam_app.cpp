@@ -396,7 +396,7 @@ void BeamOutput::fill_summary(io::PartSummary& sum, const beam::BeamSolver& s) c
       const double a = defl_hist_[k - 1] - mean, b = defl_hist_[k] - mean;
       if (a < 0 && b >= 0) up.push_back(t_hist_[k] - (t_hist_[k] - t_hist_[k - 1]) * b / (b - a));
     }
-    if (up.size() >= 3) h["tip_frequency_hz"] = double(up.size() - 1) / (up.back() - up.front());
+    h["tip_frequency_hz"] = up.size() >= 3 ? nlohmann::json(double(up.size() - 1) / (up.back() - up.front())) : nlohmann::json();  // null: < 2 periods
   }
   // Linear (small-deflection) cantilever reference for the scene's transverse loads:
   // P L³/(3 EI) + q L⁴/(8 EI) + b A L⁴/(8 EI) (Timoshenko & Gere; shear flexibility ignored).

@@ -88,6 +88,9 @@ class FluidRun {
 
   FlowSolver& solver() { return *solver_; }
   const FluidSetup& setup() const { return setup_; }
+  // A coupled run's end (the coupler's windows x window, the fluid's time units): the progress
+  // line's "t / end" from it, not from [fluid.time] end_time (call before begin() or resume()).
+  void set_progress_end_time(double t_end) { progress_end_time_ = t_end; }
   void set_forcing(std::unique_ptr<ImmersedForcing> forcing);
   ImmersedForcing* forcing() const { return forcing_.get(); }
 
@@ -139,6 +142,8 @@ class FluidRun {
   std::filesystem::path out_;
   io::PvdSeries pvd_;
   io::CsvWriter csv_;
+  std::vector<double> monitor_row_;
+  double progress_end_time_ = -1;  // < 0: [fluid.time] end_time  // one monitors CSV row (reused: no allocation per step)
   std::unique_ptr<io::Progress> progress_;
   double next_output_t_ = 0;
   double last_frame_t_ = -1;
