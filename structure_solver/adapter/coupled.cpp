@@ -139,6 +139,7 @@ int main_coupled(const std::string& scene_path, const std::string& out_dir, cons
     const auto st = setup::coupled_structure_table(scene.root());
     opt = read_options(st);  // read first: read_run_config's finish() then accepts [structure.coupling]
     cfg = read_run_config(st, std::filesystem::path(scene_path).parent_path());
+    read_coupling_window(scene.root(), cfg);  // dt_s omitted: derived from the window (setup::structure_dt)
     setup::require_coupled_structure(st, cfg);
     // Fictitious mass (Baek & Karniadakis 2012, eq. 9 in explicit form): the inertia carries
     // rho_s + rho_a, and rho_a times the previous window's acceleration is added back as a load,

@@ -199,6 +199,7 @@ int main_coupled_fracture(const std::string& scene_path, const std::string& out_
     opt = read_options(st);          // read first: read_run_config's finish() then accepts them
     fs = fracture::read_scene(st);   // precrack, contact, fragments
     cfg = read_run_config(st, std::filesystem::path(scene_path).parent_path());
+    read_coupling_window(scene.root(), cfg);  // dt_s omitted: derived from the window (setup::structure_dt)
     setup::require_coupled_structure(st, cfg);
     if (fs.contact && cfg.pd.integrator != Integrator::velocity_verlet)
       st.fail("integrator", "contact needs the velocity-Verlet step: set integrator = \"verlet\"");

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <iostream>
@@ -44,10 +45,17 @@ inline std::vector<int> constrained_nodes(const PdModel& model, const RunConfig&
   return constrained;
 }
 
-// The structure's step: the scene's dt_s or dt_safety × the stable step; beyond it refused
-// unless force_dt. `limit` names what bounds the stable step (in the message).
+// The structure's step: the scene's dt_s, or derived from the stable step and the coupling window
+// (coupled_time_step: window / N, printed by make_participant); beyond the stable step refused unless force_dt.
+// `limit` names what bounds the stable step (in the message).
 inline double structure_dt(const RunConfig& cfg, double stable_s, const std::string& limit = "") {
-  const double dt_s = cfg.dt_s > 0 ? cfg.dt_s : cfg.dt_safety * stable_s;
+  unsigned n = 0;
+  const double dt_s = coupled_time_step(cfg, stable_s, n);
+  if (n > 0 && cfg.coupling_substeps > 0 && dt_s > stable_s && !cfg.force_dt)
+    throw TimeStepRefused("[coupling] substeps = " + std::to_string(n) + " gives the structure dt_s = window " + fmt(cfg.coupling_window_s) +
+                          " s / " + std::to_string(n) + " = " + fmt(dt_s) + " s, beyond its stable time step " + fmt(stable_s) + " s" +
+                          (limit.empty() ? "" : " (" + limit + ")") + ": raise substeps to at least " +
+                          std::to_string(unsigned(std::ceil(cfg.coupling_window_s / stable_s))) + " or omit it (derived)");
   if (dt_s > stable_s && !cfg.force_dt)
     throw TimeStepRefused((cfg.dt_where.empty() ? "" : cfg.dt_where + ": ") + "structure.time.dt_s = " + fmt(dt_s) + " s exceeds the stable time step " + fmt(stable_s) +
                           " s" + (limit.empty() ? "" : " (" + limit + ")") + ": lower dt_s or set force_dt = true");
@@ -148,6 +156,13 @@ inline WatchPoints watch_points(const PdModel& m, const RunConfig& cfg, const st
 // The coupled body's participant: SI units, its step and its depth declared (mesh next).
 inline std::unique_ptr<fsi::Participant> make_participant(const std::string& name, const std::string& endpoint,
                                                           double dt_s, const RunConfig& cfg) {
+  if (!(cfg.dt_s > 0) && cfg.coupling_window_s > 0)  // derived (structure_dt): say so
+    std::fprintf(stderr, "%s: dt_s = %.10g s = window %.6g s / %.0f substeps (%s)\n", name.c_str(), dt_s, cfg.coupling_window_s,
+                 std::round(cfg.coupling_window_s / dt_s),
+                 cfg.coupling_substeps > 0 ? "[coupling] substeps"
+                                           : (std::string("derived: the fewest steps within ") +
+                                              fmt(cfg.dt_safety_given ? cfg.dt_safety : coupled_dt_safety) + " of the stability limit")
+                                                 .c_str());
   auto p = std::make_unique<fsi::Participant>(name, endpoint);
   p->set_role(fsi::Role::Structure);
   p->set_units(fsi::UnitSystem::si());

@@ -131,6 +131,7 @@ RunConfig read_run_config(const Table& s, const std::filesystem::path& scene_dir
   if (auto t = s.sub_opt("time")) {
     cfg.dt_s = t->number_or("dt_s", 0.0, Range::non_negative());
     cfg.dt_where = t->location("dt_s");
+    cfg.dt_safety_given = t->has("dt_safety");
     cfg.dt_safety = t->number_or("dt_safety", 0.5, Range{0.0, 1.0, true, false});
     cfg.force_dt = t->boolean_or("force_dt", false);
     cfg.end_time_s = t->number_or("end_time_s", 0.0, Range::non_negative());
@@ -238,6 +239,31 @@ RunConfig read_run_config(const Table& s, const std::filesystem::path& scene_dir
   }
   s.finish();
   return cfg;
+}
+
+void read_coupling_window(const Table& root, RunConfig& cfg) {
+  cfg.coupling_window_s = 0, cfg.coupling_substeps = 0;
+  if (auto c = root.sub_opt("coupling"); c && c->has("substeps"))
+    cfg.coupling_substeps = unsigned(c->integer("substeps", Range::at_least(1)));
+  const auto fluid = root.sub_opt("fluid");
+  if (!fluid) return;
+  const auto time = fluid->sub_opt("time"), ref = fluid->sub_opt("reference");
+  if (!time || !ref || !time->has("dt") || !ref->has("length_m") || !ref->has("velocity_m_s")) return;
+  // the coupler's window: the fluid step in s (coupler/core/handshake.cpp, units::time_to_si)
+  cfg.coupling_window_s = time->number("dt", Range::positive()) * ref->number("length_m", Range::positive()) /
+                          ref->number("velocity_m_s", Range::positive());
+}
+
+double coupled_time_step(const RunConfig& cfg, double stable_s, unsigned& substeps) {
+  substeps = 0;
+  if (cfg.dt_s > 0) return cfg.dt_s;
+  const double safety = cfg.dt_safety_given ? cfg.dt_safety : coupled_dt_safety;
+  const double window = cfg.coupling_window_s;
+  if (!(window > 0)) return cfg.dt_safety * stable_s;
+  // the fewest whole steps per window that keep dt <= safety x stable (1e-9: a ratio that is whole up to round-off)
+  substeps = cfg.coupling_substeps > 0 ? cfg.coupling_substeps
+                                       : unsigned(std::max(1.0, std::ceil(window / (safety * stable_s) - 1e-9)));
+  return window / double(substeps);
 }
 
 std::vector<int> select_nodes(const PdModel& model, const Region& r) {

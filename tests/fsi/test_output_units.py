@@ -21,12 +21,15 @@ read with Python's XML parser (scripts/fsi_output.py) and must overlay as writte
     (max + min)/2 over the statistics window;
   - the summary reports no frequency (null, with the threshold) for the tip's ripple below the
     threshold, and the fluid's progress line ends at the coupled run's end (windows x window =
-    0.045 s), not at [fluid.time] end_time (20 T0 = 10 s in the shortened scene).
+    0.045 s), not at [fluid.time] end_time (20 T0 = 10 s in the shortened scene);
+  - the same scene without [structure.time] dt_s and [coupling] substeps runs with the structure's
+    step derived from its stability limit (29 steps per window, printed) and the coupler accepts it.
 Then scripts/plot_run.py must write flow.png, flow.gif, flap_tip.png, forces.png, coupling.png and
 timing.png from that folder. No empty folders are left in it.
 Usage: test_output_units.py BIN_DIR SOURCE_DIR
 """
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -207,6 +210,29 @@ class OutputUnits(unittest.TestCase):
         lines = [ln for ln in self.log.splitlines() if "fluid: t = " in ln]
         self.assertTrue(lines, self.log[-2000:])
         self.assertIn("/ 0.045 s", lines[-1])  # windows x window, not [fluid.time] end_time = 20 T0 = 10 s
+
+    def test_structure_step_derived_when_the_scene_omits_it(self):
+        # issue 20 item 6: without [structure.time] dt_s and [coupling] substeps the PD participant
+        # takes the fewest steps per window within 0.9 of its stability limit (dx/sqrt(E/rho) =
+        # 5.77e-5 s here: 29 steps), and the coupler's ratio check accepts them
+        text = re.sub(r"\nsubsteps = [^\n]*", "", scene_text(), count=1)
+        text = re.sub(r"\ndt_s = [^\n]*", "", text, count=1)
+        self.assertNotIn("\nsubsteps", text)
+        scene = os.path.join(self.work, "derived.toml")
+        with open(scene, "w") as f:
+            f.write(text)
+        out = os.path.join(self.work, "derived")
+        r = subprocess.run([os.path.join(BIN, "fsi-launch"), scene, "--out", out, "--bin-dir", BIN, "--root", SRC,
+                            "--timeout", "300"], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        m = re.search(r"structure: dt_s = ([0-9.e+-]+) s = window ([0-9.e+-]+) s / (\d+) substeps \(derived", r.stdout + r.stderr)
+        self.assertIsNotNone(m, (r.stdout + r.stderr)[-3000:])
+        dt, window, n = float(m.group(1)), float(m.group(2)), int(m.group(3))
+        self.assertEqual(n, 29)
+        self.assertAlmostEqual(window, 1.5e-3, places=12)
+        self.assertAlmostEqual(dt * n, window, delta=1e-12)
+        self.assertLessEqual(dt, 0.9 * 1.0e-4 / (7340.0 / 2440.0) ** 0.5 * (1 + 1e-9))
+        self.assertEqual(len(fo.read_csv(os.path.join(out, "structure_watch.csv"))["t_s"]), 30)
 
     def test_plots_and_no_empty_folders(self):
         r = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "scripts", "plot_run.py"), self.out],

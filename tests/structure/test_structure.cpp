@@ -7,6 +7,8 @@
 #include <memory>
 #include <numbers>
 #include <random>
+#include <sstream>
+#include <string>
 
 #include "fsi/structure/analytic.hpp"
 #include "fsi/structure/structure_run.hpp"
@@ -620,4 +622,66 @@ TEST(StructureRun, SceneTyposAreRefusedWithFileAndKey) {
     EXPECT_NE(std::string(e.what()).find("horizn_factor"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("typo.toml"), std::string::npos) << e.what();
   }
+}
+
+// Issue 20 item 6: a coupled structure's step derived from the stability limit when the scene
+// fixes neither [structure.time] dt_s nor [coupling] substeps. The shipped demo
+// (configs/flap_re125_c1e5.toml) fixes both, 58 steps of 1.5e-3 s / 58 (0.90 of the limit); without
+// them the fewest steps within 0.9 of the limit are the same 58, a given substeps is kept, and a
+// given dt_s wins.
+namespace {
+std::string demo_without(const std::vector<std::string>& keys) {
+  std::ifstream in(FSI_SOURCE_DIR "/configs/flap_re125_c1e5.toml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  for (const auto& k : keys) {  // drop the line "k = ..." (one occurrence)
+    const auto p = text.find("\n" + k + " = ");
+    EXPECT_NE(p, std::string::npos) << k;
+    text.erase(p + 1, text.find('\n', p + 1) - p);
+  }
+  // [structure.coupling] belongs to the coupled adapter's reader (read_options), not read_run_config
+  const auto a = text.find("\n[structure.coupling]"), b = text.find("\n[", a + 1);
+  EXPECT_NE(a, std::string::npos);
+  text.erase(a, b == std::string::npos ? std::string::npos : b - a);
+  return text;
+}
+struct Derived {
+  double dt_s, stable_s;
+  unsigned substeps;
+};
+Derived derive(const std::string& text) {
+  auto scene = fsi::scene::Scene::parse(text, "flap.toml");
+  auto cfg = read_run_config(scene.root().sub("structure"), FSI_SOURCE_DIR "/configs");
+  read_coupling_window(scene.root(), cfg);
+  EXPECT_NEAR(cfg.coupling_window_s, 1.5e-3, 1e-15);  // [fluid.time] dt 3e-3 x T0 0.5 s
+  PdModel m(cfg.pd);
+  Derived d{0, m.stable_dt(), 0};
+  d.dt_s = coupled_time_step(cfg, d.stable_s, d.substeps);
+  return d;
+}
+}  // namespace
+
+TEST(CoupledTimeStep, OmittedDtAndSubstepsAreDerivedFromTheStabilityLimitAsTheDemosFixed58) {
+  const Derived d = derive(demo_without({"dt_s", "substeps"}));
+  std::printf("demo flap: stable step %.6g s, derived %u substeps, dt_s %.10g s (%.3f of the limit)\n", d.stable_s, d.substeps,
+              d.dt_s, d.dt_s / d.stable_s);
+  EXPECT_EQ(d.substeps, 58u);
+  EXPECT_NEAR(d.dt_s, 2.5862068965517243e-05, 1e-12 * 2.6e-5);  // the shipped dt_s
+  EXPECT_LE(d.dt_s, coupled_dt_safety * d.stable_s);             // within 0.9 of the limit ...
+  EXPECT_GT(1.5e-3 / (d.substeps - 1), coupled_dt_safety * d.stable_s);  // ... with the fewest steps
+  EXPECT_NEAR(1.5e-3 / d.dt_s, 58.0, 1e-12 * 58);  // the coupler's ratio check: a whole number
+}
+
+TEST(CoupledTimeStep, AGivenSubstepsOrDtIsKept) {
+  const Derived s = derive(demo_without({"dt_s"}));  // substeps = 58 given
+  EXPECT_EQ(s.substeps, 58u);
+  std::string text = demo_without({"dt_s"});
+  text.replace(text.find("substeps = 58"), 13, "substeps = 75");
+  const Derived s75 = derive(text);
+  EXPECT_EQ(s75.substeps, 75u);
+  EXPECT_NEAR(s75.dt_s, 1.5e-3 / 75, 1e-18);
+  const Derived given = derive(demo_without({"substeps"}));  // dt_s given: used as written
+  EXPECT_EQ(given.substeps, 0u);
+  EXPECT_EQ(given.dt_s, 2.5862068965517243e-05);
 }

@@ -75,7 +75,12 @@ struct RunConfig {
   double dt_s = 0;                 // 0: dt_safety × stable dt
   std::string dt_where;            // "file:line:col" of [structure.time] dt_s (for the refusal)
   double dt_safety = 0.5;
+  bool dt_safety_given = false;    // [structure.time] dt_safety in the scene (else a coupled run derives at 0.9)
   bool force_dt = false;           // allow dt beyond the stable bound
+  // A coupled run (read_coupling_window): the coupler's window in s and [coupling] substeps (0: not
+  // given), from which coupled_time_step() derives dt_s when [structure.time] dt_s is omitted.
+  double coupling_window_s = 0;
+  unsigned coupling_substeps = 0;
   double end_time_s = 0;
   long max_steps = 0;              // 0: from end_time
   int frames = 10;                 // .vtp frames over the run (0: none)
@@ -91,6 +96,19 @@ struct RunConfig {
 // Read and validate the [structure] table (solver = "peridynamics"); relative paths are resolved
 // against `scene_dir`. Throws scene::SceneError naming file:line:key.
 RunConfig read_run_config(const scene::Table& structure, const std::filesystem::path& scene_dir);
+
+// The window the coupler fixes, read from the scene's root where it is known: the fluid's step
+// [fluid.time] dt in s (x T0 = [fluid.reference] length_m / velocity_m_s), and [coupling] substeps.
+// Leaves cfg.coupling_window_s = 0 where the scene does not give them (another fluid participant).
+void read_coupling_window(const scene::Table& root, RunConfig& cfg);
+
+// The coupled structure's step. [structure.time] dt_s when given; else, with the window known,
+// N = [coupling] substeps or the fewest steps per window within the stability limit,
+// N = ceil(window / (dt_safety x stable_s)) (dt_safety 0.9 unless the scene gives it), and
+// dt_s = window / N, so the coupler's ratio check holds by construction. `substeps` gets N (0
+// when dt_s is not derived); no window: dt_safety x stable_s, as a standalone run.
+double coupled_time_step(const RunConfig& cfg, double stable_s, unsigned& substeps);
+inline constexpr double coupled_dt_safety = 0.9;  // the shipped flap's 0.90 of the limit (configs/flap_re125_c1e5.toml)
 
 // Apply the boundary conditions, loads and initial fields of `cfg` to a model made from cfg.pd.
 std::vector<int> select_nodes(const PdModel& model, const Region& r);
