@@ -58,6 +58,7 @@ class CoupledBody {
       opt_ = read_options(st, *hooks_);  // read first: read_run_config's finish() then accepts them
       hooks_->read_scene(st);
       cfg_ = read_run_config(st, std::filesystem::path(scene_path_).parent_path());
+      read_coupling_window(scene.root(), cfg_);  // dt_s omitted: derived from the window (setup::structure_dt)
       setup::require_coupled_structure(st, cfg_);
       hooks_->adjust(st, cfg_);
       model_ = std::make_unique<PdModel>(cfg_.pd);
