@@ -62,6 +62,11 @@ CASES = {
     "fsi2_beam": dict(scene=TH / "fsi2_beam.toml", coupled=True, window=1e-3, end=(15.0, 3.0)),
     "fsi3": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
     "fsi3_beam": dict(scene=TH / "fsi3_beam.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
+    # the flag's markers retracted r_d = 0.3 h into the structure (Breugem 2012), as the fixed bodies'
+    "fsi2_rd": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0), base="fsi2",
+                    label="FSI2 (PD, LPS, flag r_d 0.3)", set={("fluid.coupling", "retraction"): "0.3"}),
+    "fsi3_rd": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
+                    label="FSI3 (PD, LPS, flag r_d 0.3)", set={("fluid.coupling", "retraction"): "0.3"}),
     "csm1": dict(scene=TH / "csm1.toml", structure_only=True),
     "csm2": dict(scene=TH / "csm2.toml", structure_only=True),
     "csm3": dict(scene=TH / "csm3.toml", structure_only=True, full_only=True),
@@ -88,6 +93,30 @@ def set_key(text, table, key, value):
     return text[:m.start()] + f"{key} = {value}" + text[m.end():]  # the old comment would no longer hold
 
 
+def put_key(text, table, key, value):
+    """set_key, or add `key = value` at the top of [table] when the table does not have it."""
+    try:
+        return set_key(text, table, key, value)
+    except AssertionError:
+        i = text.index(f"[{table}]\n") + len(f"[{table}]\n")
+        return text[:i] + f"{key} = {value}\n" + text[i:]
+
+
+def ibm_setting(text):
+    """The immersed boundary's forcing as the scene asks for it (every body and the flag): the
+    distinct N_s, the slip tolerance, the flag's retraction."""
+    ns = sorted(set(re.findall(r"^forcing_iterations\s*=\s*(\d+)", text, re.M)))
+    s = "N_s " + "/".join(ns) if ns else "N_s default"
+    m = re.search(r"^slip_tolerance\s*=\s*([0-9.e-]+)", text, re.M)
+    if m:
+        s = f"slip ≤ {m.group(1)}"
+    if "[fluid.coupling]" in text:
+        m = re.search(r"^retraction\s*=\s*([0-9.e-]+)", text[text.index("[fluid.coupling]"):], re.M)
+        if m and float(m.group(1)) > 0 and text.index("[fluid.coupling]") < text.index(m.group(0)) < text.index("[[fluid.body]]"):
+            s += f", flag r_d {m.group(1)}"
+    return s
+
+
 def get_key(text, table, key):
     start = text.index(f"[{table}]\n")
     m = re.compile(rf"^{re.escape(key)}\s*=\s*([^#\n]+)", re.M).search(text, start)
@@ -101,6 +130,8 @@ def scene_at(case, dh, quick):
     text = c["scene"].read_text()
     if c.get("structure_only"):  # the CSM scenes as shipped (their own helper studies the spacing)
         return text, {"h_m": None, "cells": 0, "end_s": 0, "pd_spacing_m": float(get_key(text, "structure", "spacing_m"))}
+    for (table, key), value in c.get("set", {}).items():
+        text = put_key(text, table, key, value)
     h = 0.1 / dh
     lx = c.get("lx", 2.5)
     text = set_key(text, "fluid.domain", "nx", str(round(lx / h)))
@@ -109,7 +140,7 @@ def scene_at(case, dh, quick):
     text = set_key(text, "fluid.output", "interval", repr(end / 2))
     if not c["coupled"]:
         text = set_key(text, "fluid.time", "end_time", repr(end))
-        return text, {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end}
+        return text, {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end, "ibm": ibm_setting(text)}
     window = c["window"] * 20.0 / dh
     windows = round(end / window)
     text = set_key(text, "fluid.time", "dt", repr(window))
@@ -117,7 +148,7 @@ def scene_at(case, dh, quick):
     text = set_key(text, "coupling", "windows", str(windows))
     if "_beam" not in case:
         text = set_key(text, "structure.time", "end_time_s", repr(end))
-    info = {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end, "window_s": window}
+    info = {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end, "window_s": window, "ibm": ibm_setting(text)}
     if "_beam" in case:
         sub = int(get_key(text, "coupling", "substeps"))
         text = set_key(text, "structure.time", "dt_s", repr(window / sub))
@@ -303,6 +334,7 @@ def grid_text(r):
         g += f", beam {r['elements']} el."
     if "window_s" in r:
         g += f", Δt {r['window_s']:.3g} s"
+    g += ", " + r.get("ibm", "N_s 2 (before the benchmark setting)")
     return g
 
 
@@ -315,10 +347,12 @@ def run_cells(r):
 def table_mode(db, quick, lines):
     lines.append("| case | quantity | published | project | error | grid | cells | wall time | iterations/window | observed order |")
     lines.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_beam", "fsi3", "fsi3_beam"]:
+    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_rd", "fsi2_beam", "fsi3", "fsi3_rd", "fsi3_beam"]:
         rows = level_rows(db, case, quick)
-        base = case.replace("_beam", "")
-        label = base.upper() + (" (beam)" if "_beam" in case else " (PD, LPS)" if base.startswith("fsi") else "")
+        base = CASES[case].get("base", case.replace("_beam", ""))
+        label = CASES[case].get("label", base.upper() + (" (beam)" if "_beam" in case else " (PD, LPS)" if base.startswith("fsi") else ""))
+        if not rows and "label" in CASES[case]:
+            continue  # a variant is listed only once it has run
         if not rows:
             lines.append(f"| {label} | — | — | not run in this mode | | | | | | |")
             continue
