@@ -55,7 +55,7 @@ OPENFOAM_2D1 = [("simpleFoam, body-fitted O-grid", 1.4e3, -0.21, 0.50), ("simple
 CASES = {
     "cfd1": dict(scene=TH / "cfd1.toml", coupled=False, end=(10.0, 10.0)),
     "cfd2": dict(scene=TH / "cfd2.toml", coupled=False, end=(8.0, 6.0)),
-    "cfd3": dict(scene=TH / "cfd3.toml", coupled=False, end=(8.0, 6.0)),
+    "cfd3": dict(scene=TH / "cfd3.toml", coupled=False, end=(20.0, 6.0)),  # sheds from t ≈ … s at D/h 20
     "fsi1": dict(scene=TH / "fsi1.toml", coupled=True, window=2e-3, end=(10.0, 6.0)),
     "fsi1_beam": dict(scene=TH / "fsi1_beam.toml", coupled=True, window=2e-3, end=(10.0, 6.0)),
     "fsi2": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0)),
@@ -222,11 +222,39 @@ def run_case(case, dh, quick, timeout_s):
                               "frequency_hz": s.get(f"A_{comp}_frequency_Hz")}
         if case == "st2d2":
             row.update(st2d2_figures(out / "fluid_bodies.csv", info["end_s"] * 0.8))
+        if CASES[case].get("coupled"):
+            row.update(filtered_loads(out, s))
     db = load_db()
     db["runs"][tag] = row
     save_db(db)
     print(f"{tag}: {row['status']} in {wall:.0f} s (load {load0:.1f} -> {row['load_after']:.1f})", flush=True)
     return row
+
+
+def filtered_loads(out, summary):
+    """The composite drag and lift over the summary's statistics window after a moving mean over
+    FILTER_WINDOWS coupling windows of the accepted iterates (scripts/periodic_blocks.py reads the
+    CSV). On FSI3 at D/h 20 the accepted load carries a cycle of 3 windows (660 Hz, ±30–60 N/m in
+    the lift) that the published mean ± amplitude definition would count as signal; a 3-window mean
+    removes it and attenuates a 5.3 Hz (10.9 Hz) oscillation sampled at 0.5 ms by 0.01 % (0.05 %)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import periodic_blocks as pb
+    if not (out / "fluid_bodies.csv").exists() or "drag" not in summary:
+        return {}
+    t, f = pb.read_fluid_bodies(out)
+    t_from = summary["drag"].get("from")
+    n = FILTER_WINDOWS
+    ts = [sum(t[k:k + n]) / n for k in range(len(t) - n + 1)]
+    res = {"filter_windows": n}
+    for q in ("drag", "lift"):
+        ys = [sum(f[q][k:k + n]) / n for k in range(len(t) - n + 1)]
+        st = pb.stats(ts, ys, t_from, ts[-1] + 1.0)
+        if st:
+            res[q + "_filtered"] = {"mean": st[0], "amplitude": st[1], "frequency_hz": st[2]}
+    return res
+
+
+FILTER_WINDOWS = 3
 
 
 def read_csv(path):
@@ -339,7 +367,8 @@ def grid_text(r):
 
 
 def run_cells(r):
-    wall = f"{r['wall_s']:.0f} s (load {r['load_before']:.1f}; {r.get('commit', '?')})"
+    cpu = f", CPU {r['cpu_s']:.0f} s" if r.get("cpu_s") else ""
+    wall = f"{r['wall_s']:.0f} s{cpu} (load {r['load_before']:.1f}; {r.get('commit', '?')})"
     it = r.get("coupling_iterations_mean")
     return grid_text(r), f"{r['cells'] / 1e3:.1f}k", wall, (f"{it:.2f}" if it is not None else "—")
 
@@ -356,7 +385,10 @@ def table_mode(db, quick, lines):
         if not rows:
             lines.append(f"| {label} | — | — | not run in this mode | | | | | | |")
             continue
-        for (q, m_ref, a_ref, f_ref) in PUBLISHED[base]:
+        quantities = list(PUBLISHED[base])
+        if base.startswith("fsi") and any(r.get("drag_filtered") for r in rows):
+            quantities += [(q + "_filtered", m, a, f) for (q, m, a, f) in PUBLISHED[base] if q in ("drag", "lift")]
+        for (q, m_ref, a_ref, f_ref) in quantities:
             unit = "mm" if q.startswith("u_") else "N/m"
             errs_m, errs_a, vals = [], [], []
             for r in rows:
@@ -384,7 +416,7 @@ def table_mode(db, quick, lines):
                     ot = f"{o:.2f} (error vs published, last two levels)"
                 if o3 is not None:
                     ot += f"; {o3:.2f} (three levels, self-convergence)"
-                lines.append(f"| {label} | {q} [{unit}] | {pm(m_ref, a_ref, f_ref, unit)} | {proj} | {e} | " + " | ".join(run_cells(r))
+                lines.append(f"| {label} | {q.replace('_filtered', ', 3-window mean')} [{unit}] | {pm(m_ref, a_ref, f_ref, unit)} | {proj} | {e} | " + " | ".join(run_cells(r))
                              + f" | {ot if last else ''} |")
 
 
