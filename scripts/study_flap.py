@@ -898,6 +898,8 @@ BUDGET_RUNS = (  # name, group, overrides of BUDGET_BASE
 ) + tuple((name, "IBM forcing (shipped PD step 0.9)", dict(over, frac=0.9)) for name, over in (
     ("ibm-ns2", {}), ("ibm-ns4", {"ns": 4}), ("ibm-ns8", {"ns": 8}), ("ibm-slip0.02", {"slip": 0.02}),
     ("ibm-slip0.01", {"slip": 0.01}), ("ibm-retract0.3", {"retraction": 0.3}), ("ibm-ns8-retract0.3", {"ns": 8, "retraction": 0.3})))
+BUDGET_RUNS += (("dx1e-4-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 1.0e-4, "frac": 0.9}),
+                ("dx2.5e-5-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 2.5e-5, "frac": 0.9}))
 SLIP_RUNS = ("ibm-ns2", "ibm-ns4", "ibm-ns8", "ibm-slip0.02", "ibm-slip0.01", "ibm-retract0.3", "ibm-ns8-retract0.3")
 BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base value), run names
     ("fluid h (L0)", "h", ("h0.05", "base", "h0.0125")),
@@ -908,6 +910,7 @@ BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base val
     ("PD step / stability limit", "frac", ("frac0.9", "frac0.7", "base")),
     ("window dt (s)", "window", ("window3e-3", "base", "window7.5e-4")),
     ("marker spacing (h)", "markers", ("markers2", "base", "markers0.5")),
+    ("PD dx (m) at the shipped PD step 0.9", "dx", ("dx1e-4-f0.9", "ibm-ns2", "dx2.5e-5-f0.9")),
 )
 
 
@@ -1042,7 +1045,10 @@ def budget_result(out):
     r["tip_m"] = float(np.mean(w["A_ux_m"][sel]))
     f = np.genfromtxt(os.path.join(out, "fluid_interface.csv"), delimiter=",", names=True)
     sel = (f["t_s"] >= a - 1e-9) & (f["t_s"] <= b + 1e-9)
-    r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_N_m"][sel])) / FLAP_F0_N_M
+    if "force_on_fluid_x_N_m" in f.dtype.names:
+        r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_N_m"][sel])) / FLAP_F0_N_M
+    else:  # a run directory written before the fluid's CSVs were in SI
+        r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_nd"][sel]))
     procs = s.get("processes", {})
     r["cpu"] = {k: v.get("cpu_time_s", 0.0) for k, v in procs.items()}
     r["cpu_total_s"] = sum(r["cpu"].values())
@@ -1152,6 +1158,7 @@ def budget_table(out_root, docs):
             body = body[:body.index(a) + len(a)] + "\n" + slip + body[body.index(b):]
             open(study, "w").write(body)
     if res.get("base") is None:  # only the forcing runs here: leave §6a/6b (their runs are elsewhere) alone
+        print("\n".join(l for l in lines if "not run" not in l))
         print(slip)
         return slip
     text = head + "\n".join(lines) + "\n" + "\n".join(runs) + "\n\n" + speed_error_table(res, par)
