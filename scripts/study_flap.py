@@ -1095,7 +1095,7 @@ def budget_table(out_root, docs):
             f"Every run is the demo scene (`configs/flap_re125_c1e5.toml`: fluid h = {BUDGET_BASE['h']:g} L0, PD dx = "
             f"{BUDGET_BASE['dx']:g} m with the surface correction, PD step {BUDGET_BASE['frac']:g} of its stability limit, window "
             f"{BUDGET_BASE['window']:g} s, markers every {BUDGET_BASE['markers']:g} h) with ONE setting changed, run to t = "
-            f"{BUDGET_T_S:g} s; tip = point A's x displacement and drag = the x force on the flap (−`force_on_fluid_x_nd`, "
+            f"{BUDGET_T_S:g} s; tip = point A's x displacement and drag = the x force on the flap (−`force_on_fluid_x_N_m` / ρ_f U0² L0, "
             f"nondimensional), both means over t = {BUDGET_MEAN_S[0]:g}–{BUDGET_MEAN_S[1]:g} s (the demo's tip is within 0.1 % "
             "of its t = 5–10 s mean from t = 1.5 s on). Changes are relative to the finest level. Observed order "
             "p = ln((v₁ − v₀)/(v₂ − v₁))/ln(r), r the level ratio; 'finest − Richardson' is the finest level's distance "
