@@ -55,13 +55,18 @@ OPENFOAM_2D1 = [("simpleFoam, body-fitted O-grid", 1.4e3, -0.21, 0.50), ("simple
 CASES = {
     "cfd1": dict(scene=TH / "cfd1.toml", coupled=False, end=(10.0, 10.0)),
     "cfd2": dict(scene=TH / "cfd2.toml", coupled=False, end=(8.0, 6.0)),
-    "cfd3": dict(scene=TH / "cfd3.toml", coupled=False, end=(8.0, 6.0)),
+    "cfd3": dict(scene=TH / "cfd3.toml", coupled=False, end=(20.0, 6.0)),  # sheds from t ≈ … s at D/h 20
     "fsi1": dict(scene=TH / "fsi1.toml", coupled=True, window=2e-3, end=(10.0, 6.0)),
     "fsi1_beam": dict(scene=TH / "fsi1_beam.toml", coupled=True, window=2e-3, end=(10.0, 6.0)),
     "fsi2": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0)),
     "fsi2_beam": dict(scene=TH / "fsi2_beam.toml", coupled=True, window=1e-3, end=(15.0, 3.0)),
     "fsi3": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
     "fsi3_beam": dict(scene=TH / "fsi3_beam.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
+    # the flag's markers retracted r_d = 0.3 h into the structure (Breugem 2012), as the fixed bodies'
+    "fsi2_rd": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0), base="fsi2",
+                    label="FSI2 (PD, LPS, flag r_d 0.3)", set={("fluid.coupling", "retraction"): "0.3"}),
+    "fsi3_rd": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
+                    label="FSI3 (PD, LPS, flag r_d 0.3)", set={("fluid.coupling", "retraction"): "0.3"}),
     "csm1": dict(scene=TH / "csm1.toml", structure_only=True),
     "csm2": dict(scene=TH / "csm2.toml", structure_only=True),
     "csm3": dict(scene=TH / "csm3.toml", structure_only=True, full_only=True),
@@ -88,6 +93,30 @@ def set_key(text, table, key, value):
     return text[:m.start()] + f"{key} = {value}" + text[m.end():]  # the old comment would no longer hold
 
 
+def put_key(text, table, key, value):
+    """set_key, or add `key = value` at the top of [table] when the table does not have it."""
+    try:
+        return set_key(text, table, key, value)
+    except AssertionError:
+        i = text.index(f"[{table}]\n") + len(f"[{table}]\n")
+        return text[:i] + f"{key} = {value}\n" + text[i:]
+
+
+def ibm_setting(text):
+    """The immersed boundary's forcing as the scene asks for it (every body and the flag): the
+    distinct N_s, the slip tolerance, the flag's retraction."""
+    ns = sorted(set(re.findall(r"^forcing_iterations\s*=\s*(\d+)", text, re.M)))
+    s = "N_s " + "/".join(ns) if ns else "N_s default"
+    m = re.search(r"^slip_tolerance\s*=\s*([0-9.e-]+)", text, re.M)
+    if m:
+        s = f"slip ≤ {m.group(1)}"
+    if "[fluid.coupling]" in text:
+        m = re.search(r"^retraction\s*=\s*([0-9.e-]+)", text[text.index("[fluid.coupling]"):], re.M)
+        if m and float(m.group(1)) > 0 and text.index("[fluid.coupling]") < text.index(m.group(0)) < text.index("[[fluid.body]]"):
+            s += f", flag r_d {m.group(1)}"
+    return s
+
+
 def get_key(text, table, key):
     start = text.index(f"[{table}]\n")
     m = re.compile(rf"^{re.escape(key)}\s*=\s*([^#\n]+)", re.M).search(text, start)
@@ -101,6 +130,8 @@ def scene_at(case, dh, quick):
     text = c["scene"].read_text()
     if c.get("structure_only"):  # the CSM scenes as shipped (their own helper studies the spacing)
         return text, {"h_m": None, "cells": 0, "end_s": 0, "pd_spacing_m": float(get_key(text, "structure", "spacing_m"))}
+    for (table, key), value in c.get("set", {}).items():
+        text = put_key(text, table, key, value)
     h = 0.1 / dh
     lx = c.get("lx", 2.5)
     text = set_key(text, "fluid.domain", "nx", str(round(lx / h)))
@@ -109,7 +140,7 @@ def scene_at(case, dh, quick):
     text = set_key(text, "fluid.output", "interval", repr(end / 2))
     if not c["coupled"]:
         text = set_key(text, "fluid.time", "end_time", repr(end))
-        return text, {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end}
+        return text, {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end, "ibm": ibm_setting(text)}
     window = c["window"] * 20.0 / dh
     windows = round(end / window)
     text = set_key(text, "fluid.time", "dt", repr(window))
@@ -117,7 +148,7 @@ def scene_at(case, dh, quick):
     text = set_key(text, "coupling", "windows", str(windows))
     if "_beam" not in case:
         text = set_key(text, "structure.time", "end_time_s", repr(end))
-    info = {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end, "window_s": window}
+    info = {"h_m": h, "cells": round(lx / h) * round(0.41 / h), "end_s": end, "window_s": window, "ibm": ibm_setting(text)}
     if "_beam" in case:
         sub = int(get_key(text, "coupling", "substeps"))
         text = set_key(text, "structure.time", "dt_s", repr(window / sub))
@@ -191,11 +222,39 @@ def run_case(case, dh, quick, timeout_s):
                               "frequency_hz": s.get(f"A_{comp}_frequency_Hz")}
         if case == "st2d2":
             row.update(st2d2_figures(out / "fluid_bodies.csv", info["end_s"] * 0.8))
+        if CASES[case].get("coupled"):
+            row.update(filtered_loads(out, s))
     db = load_db()
     db["runs"][tag] = row
     save_db(db)
     print(f"{tag}: {row['status']} in {wall:.0f} s (load {load0:.1f} -> {row['load_after']:.1f})", flush=True)
     return row
+
+
+def filtered_loads(out, summary):
+    """The composite drag and lift over the summary's statistics window after a moving mean over
+    FILTER_WINDOWS coupling windows of the accepted iterates (scripts/periodic_blocks.py reads the
+    CSV). On FSI3 at D/h 20 the accepted load carries a cycle of 3 windows (660 Hz, ±30–60 N/m in
+    the lift) that the published mean ± amplitude definition would count as signal; a 3-window mean
+    removes it and attenuates a 5.3 Hz (10.9 Hz) oscillation sampled at 0.5 ms by 0.01 % (0.05 %)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import periodic_blocks as pb
+    if not (out / "fluid_bodies.csv").exists() or "drag" not in summary:
+        return {}
+    t, f = pb.read_fluid_bodies(out)
+    t_from = summary["drag"].get("from")
+    n = FILTER_WINDOWS
+    ts = [sum(t[k:k + n]) / n for k in range(len(t) - n + 1)]
+    res = {"filter_windows": n}
+    for q in ("drag", "lift"):
+        ys = [sum(f[q][k:k + n]) / n for k in range(len(t) - n + 1)]
+        st = pb.stats(ts, ys, t_from, ts[-1] + 1.0)
+        if st:
+            res[q + "_filtered"] = {"mean": st[0], "amplitude": st[1], "frequency_hz": st[2]}
+    return res
+
+
+FILTER_WINDOWS = 3
 
 
 def read_csv(path):
@@ -303,11 +362,13 @@ def grid_text(r):
         g += f", beam {r['elements']} el."
     if "window_s" in r:
         g += f", Δt {r['window_s']:.3g} s"
+    g += ", " + r.get("ibm", "N_s 2 (before the benchmark setting)")
     return g
 
 
 def run_cells(r):
-    wall = f"{r['wall_s']:.0f} s (load {r['load_before']:.1f}; {r.get('commit', '?')})"
+    cpu = f", CPU {r['cpu_s']:.0f} s" if r.get("cpu_s") else ""
+    wall = f"{r['wall_s']:.0f} s{cpu} (load {r['load_before']:.1f}; {r.get('commit', '?')})"
     it = r.get("coupling_iterations_mean")
     return grid_text(r), f"{r['cells'] / 1e3:.1f}k", wall, (f"{it:.2f}" if it is not None else "—")
 
@@ -315,14 +376,19 @@ def run_cells(r):
 def table_mode(db, quick, lines):
     lines.append("| case | quantity | published | project | error | grid | cells | wall time | iterations/window | observed order |")
     lines.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_beam", "fsi3", "fsi3_beam"]:
+    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_rd", "fsi2_beam", "fsi3", "fsi3_rd", "fsi3_beam"]:
         rows = level_rows(db, case, quick)
-        base = case.replace("_beam", "")
-        label = base.upper() + (" (beam)" if "_beam" in case else " (PD, LPS)" if base.startswith("fsi") else "")
+        base = CASES[case].get("base", case.replace("_beam", ""))
+        label = CASES[case].get("label", base.upper() + (" (beam)" if "_beam" in case else " (PD, LPS)" if base.startswith("fsi") else ""))
+        if not rows and "label" in CASES[case]:
+            continue  # a variant is listed only once it has run
         if not rows:
             lines.append(f"| {label} | — | — | not run in this mode | | | | | | |")
             continue
-        for (q, m_ref, a_ref, f_ref) in PUBLISHED[base]:
+        quantities = list(PUBLISHED[base])
+        if base.startswith("fsi") and any(r.get("drag_filtered") for r in rows):
+            quantities += [(q + "_filtered", m, a, f) for (q, m, a, f) in PUBLISHED[base] if q in ("drag", "lift")]
+        for (q, m_ref, a_ref, f_ref) in quantities:
             unit = "mm" if q.startswith("u_") else "N/m"
             errs_m, errs_a, vals = [], [], []
             for r in rows:
@@ -350,7 +416,7 @@ def table_mode(db, quick, lines):
                     ot = f"{o:.2f} (error vs published, last two levels)"
                 if o3 is not None:
                     ot += f"; {o3:.2f} (three levels, self-convergence)"
-                lines.append(f"| {label} | {q} [{unit}] | {pm(m_ref, a_ref, f_ref, unit)} | {proj} | {e} | " + " | ".join(run_cells(r))
+                lines.append(f"| {label} | {q.replace('_filtered', ', 3-window mean')} [{unit}] | {pm(m_ref, a_ref, f_ref, unit)} | {proj} | {e} | " + " | ".join(run_cells(r))
                              + f" | {ot if last else ''} |")
 
 
