@@ -9,7 +9,7 @@ add_library(fsi_structure
   src/analytic.cpp
   src/elastic_fe.cpp)
 target_include_directories(fsi_structure PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fsi_structure PUBLIC OpenMP::OpenMP_CXX PRIVATE Eigen3::Eigen)
+target_link_libraries(fsi_structure PUBLIC OpenMP::OpenMP_CXX PRIVATE Eigen3::Eigen fsi::io)  # io::fmt in messages
 # sqrt in the force loop must vectorise: errno is never read.
 target_compile_options(fsi_structure PRIVATE -fno-math-errno -O3)
 add_library(fsi::structure ALIAS fsi_structure)

@@ -1,4 +1,6 @@
-#include "fsi/acceleration/from_scene.hpp"
+#include <scene/scene.hpp>
+
+#include "fsi/acceleration/acceleration.hpp"
 
 namespace fsi::acceleration {
 

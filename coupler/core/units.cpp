@@ -85,6 +85,21 @@ bool all_finite(std::span<const Vec2> v) {
   return bad == 0;
 }
 
+// One fused pass: F_i = si(i) (read before out_i is written: in and out may alias), out_i =
+// own(i, F_i); the largest |F_i| and whether every out_i is finite.
+template <class Si, class Own>
+PassResult pass_with_max(std::size_t n, Si si, Own own, std::span<Vec2> out) {
+  double max2 = 0.0;
+  std::uint64_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec2 F = si(i);
+    max2 = std::max(max2, F.x * F.x + F.y * F.y);
+    out[i] = own(i, F);
+    bad |= not_finite(out[i].x) | not_finite(out[i].y);
+  }
+  return {std::sqrt(max2), bad == 0};
+}
+
 PassResult reaction_body_force_density(const UnitSystem& fluid, double fluid_depth_m, const UnitSystem& structure,
                                        double structure_depth_m, std::span<const Vec2> marker_forces,
                                        std::span<const double> node_volumes, std::span<Vec2> b) {
@@ -92,17 +107,13 @@ PassResult reaction_body_force_density(const UnitSystem& fluid, double fluid_dep
   const double s = -force_scale_N(fluid, fluid_depth_m);  // reaction (seed §4)
   const double vol_m3 = volume_scale_m3(structure, structure_depth_m);
   const double to_own = 1.0 / force_density_scale_N_m3(structure);
-  double max2 = 0.0;
-  std::uint64_t bad = 0;
-  for (std::size_t i = 0; i < marker_forces.size(); ++i) {
-    const Vec2 f = marker_forces[i];
-    const Vec2 F{f.x * s, f.y * s};
-    max2 = std::max(max2, F.x * F.x + F.y * F.y);
-    const double inv_dV = to_own / (node_volumes[i] * vol_m3);  // seed §4: b_i = F_l dV_l / dV_i
-    b[i] = {F.x * inv_dV, F.y * inv_dV};
-    bad |= not_finite(b[i].x) | not_finite(b[i].y);
-  }
-  return {std::sqrt(max2), bad == 0};
+  return pass_with_max(
+      marker_forces.size(), [&](std::size_t i) { return Vec2{marker_forces[i].x * s, marker_forces[i].y * s}; },
+      [&](std::size_t i, Vec2 F) {
+        const double inv_dV = to_own / (node_volumes[i] * vol_m3);  // seed §4: b_i = F_l dV_l / dV_i
+        return Vec2{F.x * inv_dV, F.y * inv_dV};
+      },
+      b);
 }
 
 PassResult body_force_density_max(const UnitSystem& structure, double structure_depth_m, std::span<const Vec2> forces_N,
@@ -110,31 +121,21 @@ PassResult body_force_density_max(const UnitSystem& structure, double structure_
   assert(forces_N.size() == node_volumes.size() && b.size() == forces_N.size());
   const double vol_m3 = volume_scale_m3(structure, structure_depth_m);
   const double to_own = 1.0 / force_density_scale_N_m3(structure);
-  double max2 = 0.0;
-  std::uint64_t bad = 0;
-  for (std::size_t i = 0; i < forces_N.size(); ++i) {
-    const Vec2 F = forces_N[i];  // b may alias forces_N: read before writing
-    max2 = std::max(max2, F.x * F.x + F.y * F.y);
-    const double inv_dV = to_own / (node_volumes[i] * vol_m3);
-    b[i] = {F.x * inv_dV, F.y * inv_dV};
-    bad |= not_finite(b[i].x) | not_finite(b[i].y);
-  }
-  return {std::sqrt(max2), bad == 0};
+  return pass_with_max(
+      forces_N.size(), [&](std::size_t i) { return forces_N[i]; },  // b may alias forces_N: read before writing
+      [&](std::size_t i, Vec2 F) {
+        const double inv_dV = to_own / (node_volumes[i] * vol_m3);
+        return Vec2{F.x * inv_dV, F.y * inv_dV};
+      },
+      b);
 }
 
 PassResult displacements_between(const UnitSystem& from, const UnitSystem& to, std::span<const Vec2> in, std::span<Vec2> out) {
   assert(in.size() == out.size());
   const double to_m = length_scale_m(from), from_m = 1.0 / length_scale_m(to);  // seed §4: dX_l = u_i / L0
-  double max2 = 0.0;
-  std::uint64_t bad = 0;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    const Vec2 v = in[i];
-    const Vec2 u{v.x * to_m, v.y * to_m};
-    max2 = std::max(max2, u.x * u.x + u.y * u.y);
-    out[i] = {u.x * from_m, u.y * from_m};
-    bad |= not_finite(out[i].x) | not_finite(out[i].y);
-  }
-  return {std::sqrt(max2), bad == 0};
+  return pass_with_max(
+      in.size(), [&](std::size_t i) { return Vec2{in[i].x * to_m, in[i].y * to_m}; },
+      [&](std::size_t, Vec2 u) { return Vec2{u.x * from_m, u.y * from_m}; }, out);
 }
 
 PassResult velocities_between(const UnitSystem& from, const UnitSystem& to, std::span<const Vec2> in, std::span<Vec2> out) {

@@ -1,4 +1,6 @@
-#include "fsi/mapping/from_scene.hpp"
+#include <scene/scene.hpp>
+
+#include "fsi/mapping/mapping.hpp"
 
 namespace fsi::mapping {
 

@@ -144,6 +144,11 @@ fs::path PvdSeries::next_frame(const std::string& ext, const std::string& suffix
 
 void PvdSeries::add(const fs::path& frame, double time) {
   entries_.emplace_back(fs::relative(frame, dir_).string(), time);
+  write_collection();
+}
+
+// DIR/NAME.pvd listing every frame (written whole, atomically, after each change)
+void PvdSeries::write_collection() const {
   std::ostringstream s;
   s.precision(17);
   s << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n<Collection>\n";
@@ -178,12 +183,7 @@ void PvdSeries::resume(const std::string& text) {
     for (auto& [file, time] : entries_) listed |= file == rel;
     if (!listed) fs::remove(e.path(), ec);
   }
-  std::ostringstream s;
-  s.precision(17);
-  s << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"1.0\" byte_order=\"LittleEndian\">\n<Collection>\n";
-  for (auto& [file, t] : entries_) s << "  <DataSet timestep=\"" << t << "\" part=\"0\" file=\"" << file << "\"/>\n";
-  s << "</Collection>\n</VTKFile>\n";
-  write_file_atomic(dir_ / (name_ + ".pvd"), s.str());
+  write_collection();
 }
 
 std::uint64_t CsvWriter::bytes() const {

@@ -53,6 +53,7 @@ class PvdSeries {
   void resume(const std::string& entries_text);
 
  private:
+  void write_collection() const;  // DIR/NAME.pvd
   std::filesystem::path dir_;
   std::string name_;
   std::vector<std::pair<std::string, double>> entries_;

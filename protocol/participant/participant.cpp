@@ -86,6 +86,14 @@ void Participant::set_mesh(std::span<const Vec2> points, std::span<const double>
   if (state_ != State::Initialized) fail("set_mesh() after the end of the coupling");
   if (points.empty() && !opt_.skip_local_checks) fail("set_mesh() after initialize() needs a non-empty mesh");
   if (!mesh_pending_) return remesh(points, volumes);
+  send_mesh_update(points, volumes);
+  mesh_pending_ = false;
+  // the written values no longer match the mesh: the solver must write again
+  discard_output();
+}
+
+// The mesh kept and sent as a MeshUpdate (after the Welcome, or mid-run).
+void Participant::send_mesh_update(std::span<const Vec2> points, std::span<const double> volumes) {
   points_.assign(points.begin(), points.end());
   volumes_.assign(volumes.begin(), volumes.end());
   flatbuffers::FlatBufferBuilder b(points_.size() * 24 + 256);
@@ -93,9 +101,6 @@ void Participant::set_mesh(std::span<const Vec2> points, std::span<const double>
   auto v = b.CreateVector(volumes_);
   auto body = wire::CreateMeshUpdate(b, p, v);
   send(wire::Body::MeshUpdate, body.Union(), b);
-  mesh_pending_ = false;
-  // the written values no longer match the mesh: the solver must write again
-  discard_output();
 }
 
 void Participant::discard_output() {
@@ -112,15 +117,7 @@ void Participant::remesh(std::span<const Vec2> points, std::span<const double> v
   if (steps_in_window_ != 0 || time_in_window_ != 0)
     fail("set_mesh() mid-run must come at the start of a window, before advance(); window " + std::to_string(window_) +
          " has already advanced " + std::to_string(steps_in_window_) + " step(s)");
-  points_.assign(points.begin(), points.end());
-  volumes_.assign(volumes.begin(), volumes.end());
-  {
-    flatbuffers::FlatBufferBuilder b(points_.size() * 24 + 256);
-    auto p = proto::vec2s(b, points_);
-    auto v = b.CreateVector(volumes_);
-    auto body = wire::CreateMeshUpdate(b, p, v);
-    send(wire::Body::MeshUpdate, body.Union(), b);
-  }
+  send_mesh_update(points, volumes);
   ++mesh_updates_;
   discard_output();  // whatever was written belongs to the old mesh
   const auto t0 = Clock::now();

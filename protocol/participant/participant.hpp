@@ -128,6 +128,7 @@ class Participant {
   void take_input(transport::Frame&& f, const wire::Message& m);
   void take_fields(const wire::WindowData& d);  // the fields (and a re-meshed peer mesh) of an input
   void remesh(std::span<const Vec2> points, std::span<const double> volumes);  // mid-run set_mesh()
+  void send_mesh_update(std::span<const Vec2> points, std::span<const double> volumes);  // kept, then sent
   void complete_window();
   [[noreturn]] void fail(const std::string& what);
 

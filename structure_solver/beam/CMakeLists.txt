@@ -3,7 +3,7 @@
 # (src/beam_app.cpp), the coupled participant adapter (adapter/) and the executable `fsi-beam` (app/).
 add_library(fsi_beam src/beam.cpp)
 target_include_directories(fsi_beam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fsi_beam PUBLIC Eigen3::Eigen)
+target_link_libraries(fsi_beam PUBLIC Eigen3::Eigen PRIVATE fsi::io)  # io::fmt in messages
 add_library(fsi::beam ALIAS fsi_beam)
 
 add_library(fsi_beam_app src/beam_app.cpp)

@@ -1,5 +1,7 @@
 #include "fsi/structure/pd_model.hpp"
 
+#include <io/io.hpp>
+
 #include <omp.h>
 
 #include <algorithm>
@@ -20,12 +22,7 @@ double partial_volume(double xi, double delta, double dx) {
   return 0.0;
 }
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(6);
-  s << v;
-  return s.str();
-}
+using io::fmt;  // 6 significant digits, for messages
 }  // namespace
 
 Dimension dimension_from_name(const std::string& n) {

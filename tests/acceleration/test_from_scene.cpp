@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "fsi/acceleration/from_scene.hpp"
+#include <scene/scene.hpp>
+
+#include "fsi/acceleration/acceleration.hpp"
 
 namespace fa = fsi::acceleration;
 using fsi::scene::Scene;

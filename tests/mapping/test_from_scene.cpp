@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "fsi/mapping/from_scene.hpp"
+#include <scene/scene.hpp>
+
+#include "fsi/mapping/mapping.hpp"
 
 namespace fm = fsi::mapping;
 using fsi::scene::Scene;

@@ -1,5 +1,7 @@
 #include "fsi/beam/beam.hpp"
 
+#include <io/io.hpp>
+
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
@@ -22,12 +24,7 @@ Vec2 rotate(double theta, const Vec2& a) {
 
 Vec2 perp(const Vec2& a) { return {-a.y(), a.x()}; }  // e_z × a
 
-std::string fmt(double x) {
-  std::ostringstream o;
-  o.precision(6);
-  o << x;
-  return o.str();
-}
+using io::fmt;  // 6 significant digits, for messages
 
 }  // namespace
 

@@ -23,6 +23,10 @@
 #include <string_view>
 #include <vector>
 
+namespace fsi::scene {
+class Table;
+}
+
 namespace fsi::acceleration {
 
 class State;  // state.hpp
@@ -121,5 +125,20 @@ void register_acceleration(const std::string& name, Factory factory);  // throws
 // options out of range (ω ≤ 0, reused_windows < 0, max_columns < 1, filter_limit < 0).
 std::unique_ptr<Acceleration> make(std::string_view name, const Options& options = {});
 std::vector<std::string> names();  // "aitken", "constant", "iqn-ils"
+
+// An acceleration's settings from a scene table (the coupler decides where it lives, e.g.
+// [coupling.acceleration]); from_scene.cpp. Keys, all optional:
+//   type           = "iqn-ils" | "aitken" | "constant" | any registered name   ("iqn-ils")
+//   relaxation     = 0.5    # constant: ω; aitken: initial ω; iqn-ils: first-iteration ω
+//   reused_windows = 8      # iqn-ils
+//   max_columns    = 100    # iqn-ils
+//   filter         = "QR2"  # iqn-ils: "none" | "QR1" | "QR2"
+//   filter_limit   = 1e-2   # iqn-ils
+// Calls table.finish() (unknown keys are refused).
+struct SceneSettings {
+  std::string type = "iqn-ils";
+  Options options;
+};
+SceneSettings read_scene(const scene::Table& table);
 
 }  // namespace fsi::acceleration

@@ -32,6 +32,10 @@
 #include <string_view>
 #include <vector>
 
+namespace fsi::scene {
+class Table;
+}
+
 namespace fsi::mapping {
 
 // N rows of {x, y}; row-major so the memory is exactly N Vec2 structs.
@@ -113,5 +117,19 @@ void register_mapping(const std::string& name, Factory factory);
 // Throws std::invalid_argument naming the accepted names when `name` is unknown.
 std::unique_ptr<Mapping> make(std::string_view name, const Options& options = {});
 std::vector<std::string> names();  // sorted: "nearest-neighbor", "rbf", ...
+
+// A mapping's settings from a scene table (the coupler decides where it lives, e.g.
+// [coupling.mapping]); from_scene.cpp. Keys, all optional:
+//   type           = "rbf" | "nearest-neighbor" | "nearest-projection" | any registered name  ("rbf")
+//   support_radius = 0.0   # rbf: Wendland C2 radius, in the unit the coupler gives the points; 0 = auto
+//   support_factor = 8.0   # rbf: auto radius = factor x largest nearest-neighbour spacing
+//   polynomial     = true  # rbf: linear polynomial (exact rigid motions, moment conservation)
+// The constraint is not read: the coupler uses consistent for displacements/velocities and
+// conservative for forces. Calls table.finish() (unknown keys are refused).
+struct SceneSettings {
+  std::string type = "rbf";
+  Options options;
+};
+SceneSettings read_scene(const scene::Table& table);
 
 }  // namespace fsi::mapping
