@@ -199,8 +199,8 @@ class IntactBody final : public BodyHooks {
                           {"final", sx.final},
                           {"mean", sx.mean},
                           {"amplitude", sx.amplitude},
-                          {"frequency_hz", sx.frequency_hz},  // 0: no oscillation, or a ripple below the threshold
-                          {"frequency_threshold", "0 Hz (none) when the amplitude is below 0.5 % of |mean|"},
+                          {"frequency_hz", sx.frequency_hz > 0 ? nlohmann::json(sx.frequency_hz) : nlohmann::json()},  // null: no oscillation, or a ripple below the threshold
+                          {"ripple_threshold", ripple_threshold}, {"frequency_threshold", "null (none) when the amplitude is below 0.5 % of |mean|"},
                           {"max", *std::max_element(tip_ux_.begin(), tip_ux_.end())},
                           {"min", *std::min_element(tip_ux_.begin(), tip_ux_.end())},
                           {"uy_final", sy.final},
