@@ -34,12 +34,11 @@ void write_summary(const std::string& out, const std::string& name, nlohmann::js
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)"};
-  fsi::io::ProcessArgs args{.name = "coupler"};
-  fsi::io::add_process_options(app, args, {.endpoint = "endpoint to bind (overrides [coupling].endpoint)",
-                                           .name = "process name (for the summary file)",
-                                           .check = "validate [coupling] and exit"});
-  CLI11_PARSE(app, argc, argv);
+  const auto args = fsi::io::parse_process_args(
+      argc, argv, "fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)", {.name = "coupler"},
+      {.endpoint = "endpoint to bind (overrides [coupling].endpoint)",
+       .name = "process name (for the summary file)",
+       .check = "validate [coupling] and exit"});
   const auto& [scene_path, out, endpoint, name, check, restart] = args;
   fsi::transport::retain_freed_memory();  // no fresh pages for each window's messages (buffer_pool.hpp)
   fsi::coupler::CouplerConfig cfg;

@@ -9,10 +9,9 @@
 #include "fsi/fluid/run.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"fsi-fluid: incompressible Navier–Stokes (staggered grid, RK3, FFTW projection) with immersed bodies"};
-  fsi::io::ProcessArgs args{.out_dir = "out", .name = "fluid"};
-  fsi::io::add_process_options(app, args, {.check = "validate the [fluid] section and exit"});
-  CLI11_PARSE(app, argc, argv);
+  const auto args = fsi::io::parse_process_args(
+      argc, argv, "fsi-fluid: incompressible Navier–Stokes (staggered grid, RK3, FFTW projection) with immersed bodies",
+      {.out_dir = "out", .name = "fluid"}, {.check = "validate the [fluid] section and exit"});
   const auto& [scene_path, out_dir, endpoint, name, check, restart] = args;
 
   namespace fl = fsi::fluid;

@@ -4,6 +4,7 @@
 #pragma once
 #include <CLI/CLI.hpp>
 
+#include <cstdlib>
 #include <string>
 
 namespace fsi::io {
@@ -28,6 +29,20 @@ inline void add_process_options(CLI::App& app, ProcessArgs& a, const ProcessHelp
   app.add_option("--name", a.name, help.name);
   app.add_flag("--check", a.check, help.check);
   app.add_option("--restart", a.restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+}
+
+// The process's command line parsed (`defaults`: its own --out and --name); --help, or an option
+// CLI11 refuses, ends the process here as CLI11_PARSE would (exit 0, or CLI11's code).
+inline ProcessArgs parse_process_args(int argc, char** argv, const std::string& description, ProcessArgs defaults,
+                                      const ProcessHelp& help = {}) {
+  CLI::App app{description};
+  add_process_options(app, defaults, help);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    std::exit(app.exit(e));
+  }
+  return defaults;
 }
 
 }  // namespace fsi::io

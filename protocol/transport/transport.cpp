@@ -149,13 +149,16 @@ Router::~Router() { close(0); }
 // the coupler's FinalizeAck to the second participant, which then timed out.
 static void stop_monitor(zmq::socket_t& s) { zmq_socket_monitor(s.handle(), nullptr, 0); }
 
-void Router::close(int linger_ms) {
-  if (!sock_) return;
-  sock_.set(zmq::sockopt::linger, linger_ms);
-  stop_monitor(sock_);
-  monitor_.reset();
-  sock_.close();
+// Router and Dealer alike: the linger, the monitor stopped before the socket closes.
+static void close_socket(zmq::socket_t& s, std::unique_ptr<DisconnectMonitor>& monitor, int linger_ms) {
+  if (!s) return;
+  s.set(zmq::sockopt::linger, linger_ms);
+  stop_monitor(s);
+  monitor.reset();
+  s.close();
 }
+
+void Router::close(int linger_ms) { close_socket(sock_, monitor_, linger_ms); }
 
 WaitResult Router::wait(std::chrono::milliseconds timeout) {
   WaitResult r;
@@ -224,13 +227,7 @@ Dealer::Dealer(zmq::context_t& ctx, const std::string& endpoint, const std::stri
 
 Dealer::~Dealer() { close(0); }
 
-void Dealer::close(int linger_ms) {
-  if (!sock_) return;
-  sock_.set(zmq::sockopt::linger, linger_ms);
-  stop_monitor(sock_);
-  monitor_.reset();
-  sock_.close();
-}
+void Dealer::close(int linger_ms) { close_socket(sock_, monitor_, linger_ms); }
 
 WaitResult Dealer::wait(std::chrono::milliseconds timeout) {
   WaitResult r;

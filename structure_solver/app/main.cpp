@@ -12,10 +12,9 @@
 #include "fsi/structure/structure_run.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"fsi-structure: bond-based peridynamics participant"};
-  fsi::io::ProcessArgs args{.out_dir = "out", .name = "structure"};
-  fsi::io::add_process_options(app, args, {.check = "validate the [structure] table and exit"});
-  CLI11_PARSE(app, argc, argv);
+  const auto args = fsi::io::parse_process_args(argc, argv, "fsi-structure: bond-based peridynamics participant",
+                                                {.out_dir = "out", .name = "structure"},
+                                                {.check = "validate the [structure] table and exit"});
   const auto& [scene_path, out_dir, endpoint, name, check, restart] = args;
 
   const auto start = std::chrono::steady_clock::now();

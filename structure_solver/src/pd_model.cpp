@@ -25,39 +25,53 @@ double partial_volume(double xi, double delta, double dx) {
 using io::fmt;  // 6 significant digits, for messages
 }  // namespace
 
-Dimension dimension_from_name(const std::string& n) {
-  if (n == "1d") return Dimension::chain_1d;
-  if (n == "plane_stress") return Dimension::plane_stress;
-  if (n == "plane_strain") return Dimension::plane_strain;
-  throw std::invalid_argument("unknown dimension '" + n + "' (accepted: \"1d\", \"plane_stress\", \"plane_strain\")");
-}
-Integrator integrator_from_name(const std::string& n) {
-  if (n == "verlet") return Integrator::velocity_verlet;
-  if (n == "rk3") return Integrator::rk3_low_storage;
-  throw std::invalid_argument("unknown integrator '" + n + "' (accepted: \"verlet\", \"rk3\")");
-}
-std::string name_of(Dimension d) {
-  switch (d) {
-    case Dimension::chain_1d: return "1d";
-    case Dimension::plane_stress: return "plane_stress";
-    case Dimension::plane_strain: return "plane_strain";
+// The scene's names of the model's choices, one table each: *_from_name and name_of read it.
+namespace {
+template <class E>
+struct Named {
+  const char* name;
+  E value;
+};
+constexpr Named<Dimension> dimension_names[] = {
+    {"1d", Dimension::chain_1d}, {"plane_stress", Dimension::plane_stress}, {"plane_strain", Dimension::plane_strain}};
+constexpr Named<Integrator> integrator_table[] = {{"verlet", Integrator::velocity_verlet}, {"rk3", Integrator::rk3_low_storage}};
+constexpr Named<SurfaceCorrectionMethod> correction_names[] = {{"energy", SurfaceCorrectionMethod::energy},
+                                                               {"tensor", SurfaceCorrectionMethod::tensor}};
+constexpr Named<MaterialModel> model_names[] = {{"pmb", MaterialModel::pmb}, {"lps", MaterialModel::lps}};
+
+// throws "unknown WHAT 'n' (accepted: "a", "b")"
+template <class E, std::size_t N>
+E from_name(const std::string& n, const Named<E> (&names)[N], const char* what) {
+  std::string accepted;
+  for (const auto& e : names) {
+    if (n == e.name) return e.value;
+    accepted += std::string(accepted.empty() ? "" : ", ") + "\"" + e.name + "\"";
   }
+  throw std::invalid_argument("unknown " + std::string(what) + " '" + n + "' (accepted: " + accepted + ")");
+}
+template <class E, std::size_t N>
+std::string name_in(E v, const Named<E> (&names)[N]) {
+  for (const auto& e : names)
+    if (e.value == v) return e.name;
   return "?";
 }
+}  // namespace
+
+Dimension dimension_from_name(const std::string& n) { return from_name(n, dimension_names, "dimension"); }
+Integrator integrator_from_name(const std::string& n) { return from_name(n, integrator_table, "integrator"); }
 SurfaceCorrectionMethod surface_correction_method_from_name(const std::string& n) {
-  if (n == "energy") return SurfaceCorrectionMethod::energy;
-  if (n == "tensor") return SurfaceCorrectionMethod::tensor;
-  throw std::invalid_argument("unknown surface correction method '" + n + "' (accepted: \"energy\", \"tensor\")");
+  return from_name(n, correction_names, "surface correction method");
 }
-MaterialModel material_model_from_name(const std::string& n) {
-  if (n == "pmb") return MaterialModel::pmb;
-  if (n == "lps") return MaterialModel::lps;
-  throw std::invalid_argument("unknown model '" + n + "' (accepted: \"pmb\", \"lps\")");
+MaterialModel material_model_from_name(const std::string& n) { return from_name(n, model_names, "model"); }
+std::string name_of(Dimension d) { return name_in(d, dimension_names); }
+std::string name_of(MaterialModel m) { return name_in(m, model_names); }
+std::string name_of(SurfaceCorrectionMethod m) { return name_in(m, correction_names); }
+std::string name_of(Integrator i) { return name_in(i, integrator_table); }
+std::vector<std::string> integrator_names() {
+  std::vector<std::string> names;
+  for (const auto& e : integrator_table) names.push_back(e.name);
+  return names;
 }
-std::string name_of(MaterialModel m) { return m == MaterialModel::pmb ? "pmb" : "lps"; }
-std::string name_of(SurfaceCorrectionMethod m) { return m == SurfaceCorrectionMethod::energy ? "energy" : "tensor"; }
-std::string name_of(Integrator i) { return i == Integrator::velocity_verlet ? "verlet" : "rk3"; }
-std::vector<std::string> integrator_names() { return {"verlet", "rk3"}; }
 
 PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   if (!(cfg_.youngs_modulus_Pa > 0)) throw std::invalid_argument("Young's modulus must be > 0 Pa");

@@ -15,11 +15,10 @@ constexpr int exit_runtime = 1, exit_bad_scene = 2, exit_numerical = 3, exit_cou
 }
 
 int main(int argc, char** argv) {
-  CLI::App app{"fsi-beam: 2D co-rotational beam structure participant"};
-  fsi::io::ProcessArgs args{.name = "structure"};
-  fsi::io::add_process_options(app, args, {.endpoint = "coupler endpoint; absent: standalone run",
-                                           .check = "validate the [structure] section and exit"});
-  CLI11_PARSE(app, argc, argv);
+  const auto args = fsi::io::parse_process_args(argc, argv, "fsi-beam: 2D co-rotational beam structure participant",
+                                                {.name = "structure"},
+                                                {.endpoint = "coupler endpoint; absent: standalone run",
+                                                 .check = "validate the [structure] section and exit"});
   const auto& [scene_path, out_dir, endpoint, name, check, restart] = args;
 
   fsi::beam_app::BeamScene sc;
