@@ -62,11 +62,12 @@ CASES = {
     "fsi2_beam": dict(scene=TH / "fsi2_beam.toml", coupled=True, window=1e-3, end=(15.0, 3.0)),
     "fsi3": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
     "fsi3_beam": dict(scene=TH / "fsi3_beam.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
-    # the flag's markers retracted r_d = 0.3 h into the structure (Breugem 2012), as the fixed bodies'
-    "fsi2_rd": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0), base="fsi2",
-                    label="FSI2 (PD, LPS, flag r_d 0.3)", set={("fluid.coupling", "retraction"): "0.3"}),
-    "fsi3_rd": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
-                    label="FSI3 (PD, LPS, flag r_d 0.3)", set={("fluid.coupling", "retraction"): "0.3"}),
+    # the shipped scenes retract the flag's markers r_d = 0.3 h into the structure (Breugem 2012), as
+    # the fixed bodies'; these variants run without (r_d = 0), the comparison that chose it
+    "fsi2_rd0": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0), base="fsi2",
+                     label="FSI2 (PD, LPS, flag r_d 0: not shipped)", set={("fluid.coupling", "retraction"): "0.0"}),
+    "fsi3_rd0": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
+                     label="FSI3 (PD, LPS, flag r_d 0: not shipped)", set={("fluid.coupling", "retraction"): "0.0"}),
     "csm1": dict(scene=TH / "csm1.toml", structure_only=True),
     "csm2": dict(scene=TH / "csm2.toml", structure_only=True),
     "csm3": dict(scene=TH / "csm3.toml", structure_only=True, full_only=True),
@@ -112,8 +113,8 @@ def ibm_setting(text):
         s = f"slip ≤ {m.group(1)}"
     if "[fluid.coupling]" in text:
         m = re.search(r"^retraction\s*=\s*([0-9.e-]+)", text[text.index("[fluid.coupling]"):], re.M)
-        if m and float(m.group(1)) > 0 and text.index("[fluid.coupling]") < text.index(m.group(0)) < text.index("[[fluid.body]]"):
-            s += f", flag r_d {m.group(1)}"
+        if m and text.index("[fluid.coupling]") < text.index(m.group(0)) < text.index("[[fluid.body]]"):
+            s += f", flag r_d {float(m.group(1)):g}"
     return s
 
 
@@ -376,7 +377,7 @@ def run_cells(r):
 def table_mode(db, quick, lines):
     lines.append("| case | quantity | published | project | error | grid | cells | wall time | iterations/window | observed order |")
     lines.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_rd", "fsi2_beam", "fsi3", "fsi3_rd", "fsi3_beam"]:
+    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_rd0", "fsi2_beam", "fsi3", "fsi3_rd0", "fsi3_beam"]:
         rows = level_rows(db, case, quick)
         base = CASES[case].get("base", case.replace("_beam", ""))
         label = CASES[case].get("label", base.upper() + (" (beam)" if "_beam" in case else " (PD, LPS)" if base.startswith("fsi") else ""))
