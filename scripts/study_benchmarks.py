@@ -68,6 +68,10 @@ CASES = {
                      label="FSI2 (PD, LPS, flag r_d 0: not shipped)", set={("fluid.coupling", "retraction"): "0.0"}),
     "fsi3_rd0": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
                      label="FSI3 (PD, LPS, flag r_d 0: not shipped)", set={("fluid.coupling", "retraction"): "0.0"}),
+    # the coupling also converged on the interface velocities (docs/fsi.md §7.4: the demo's load noise)
+    "fsi3_vt": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
+                    label="FSI3 (PD, LPS, velocity_tolerance_m_s 2e-5, linear extrapolation: not shipped)",
+                    set={("coupling", "velocity_tolerance_m_s"): "2.0e-5", ("coupling", "extrapolation"): '"linear"'}),
     "csm1": dict(scene=TH / "csm1.toml", structure_only=True),
     "csm2": dict(scene=TH / "csm2.toml", structure_only=True),
     "csm3": dict(scene=TH / "csm3.toml", structure_only=True, full_only=True),
@@ -377,7 +381,7 @@ def run_cells(r):
 def table_mode(db, quick, lines):
     lines.append("| case | quantity | published | project | error | grid | cells | wall time | iterations/window | observed order |")
     lines.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_rd0", "fsi2_beam", "fsi3", "fsi3_rd0", "fsi3_beam"]:
+    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_rd0", "fsi2_beam", "fsi3", "fsi3_rd0", "fsi3_vt", "fsi3_beam"]:
         rows = level_rows(db, case, quick)
         base = CASES[case].get("base", case.replace("_beam", ""))
         label = CASES[case].get("label", base.upper() + (" (beam)" if "_beam" in case else " (PD, LPS)" if base.startswith("fsi") else ""))
