@@ -31,10 +31,14 @@ def read_fluid_bodies(out_dir):
     """The composite body's drag and lift (N/m) against t (s) from fluid_bodies.csv: the one place
     that knows that file's columns and units."""
     c = read_csv(Path(out_dir) / "fluid_bodies.csv")
+    # SI columns (t_s, drag_N_m, lift_N_m); runs written before the SI CSVs have t, drag, lift
+    # (already N/m in the scenes with [fluid.reference]).
+    t_key, d_key, l_key = ("t_s", "drag_N_m", "lift_N_m") if "t_s" in c else ("t", "drag", "lift")
     # A coupled fluid writes a row per coupling iteration (the same t); the window's accepted
     # iterate is its last row.
-    keep = [k for k in range(len(c["t"])) if k + 1 == len(c["t"]) or c["t"][k + 1] != c["t"][k]]
-    return [c["t"][k] for k in keep], {"drag": [c["drag"][k] for k in keep], "lift": [c["lift"][k] for k in keep]}
+    t = c[t_key]
+    keep = [k for k in range(len(t)) if k + 1 == len(t) or t[k + 1] != t[k]]
+    return [t[k] for k in keep], {"drag": [c[d_key][k] for k in keep], "lift": [c[l_key][k] for k in keep]}
 
 
 def read_watch(out_dir):
