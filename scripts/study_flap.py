@@ -899,7 +899,9 @@ BUDGET_RUNS = (  # name, group, overrides of BUDGET_BASE
     ("ibm-ns2", {}), ("ibm-ns4", {"ns": 4}), ("ibm-ns8", {"ns": 8}), ("ibm-slip0.02", {"slip": 0.02}),
     ("ibm-slip0.01", {"slip": 0.01}), ("ibm-retract0.3", {"retraction": 0.3}), ("ibm-ns8-retract0.3", {"ns": 8, "retraction": 0.3})))
 BUDGET_RUNS += (("dx1e-4-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 1.0e-4, "frac": 0.9}),
-                ("dx2.5e-5-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 2.5e-5, "frac": 0.9}))
+                ("dx2.5e-5-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 2.5e-5, "frac": 0.9}),
+                ("bs-dx5e-5-f0.9", "interface on the body surface at the shipped PD step 0.9", {"iface": "body_surface", "frac": 0.9}),
+                ("bs-dx1e-4-f0.9", "interface on the body surface at the shipped PD step 0.9", {"dx": 1.0e-4, "iface": "body_surface", "frac": 0.9}))
 SLIP_RUNS = ("ibm-ns2", "ibm-ns4", "ibm-ns8", "ibm-slip0.02", "ibm-slip0.01", "ibm-retract0.3", "ibm-ns8-retract0.3")
 BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base value), run names
     ("fluid h (L0)", "h", ("h0.05", "base", "h0.0125")),
@@ -951,6 +953,8 @@ def budget_scene(p, name, cpu, bin_dir):
         text = sub(text, r"^forcing_iterations = \S+", f"forcing_iterations = {p['ns']}\nretraction = {p['retraction']:g}")
     if p["slip"] > 0:  # Breugem iterations to a slip tolerance (docs/ibm.md), at most 50
         text = sub(text, r"^\[fluid.coupling\]$", f"[fluid.ibm]\nslip_tolerance = {p['slip']:g}\nmax_forcing_iterations = 50\n\n[fluid.coupling]")
+    # the shipped scene's interface line (and its comment) goes; BUDGET_BASE names the interface
+    text = re.sub(r'^interface = "[a-z_]+".*\n(?:^ +#.*\n)*', "", text, count=1, flags=re.M)
     if p["iface"] != "nodes":
         text = sub(text, r"^load_hold = .*$", f'load_hold = "constant"\ninterface = "{p["iface"]}"')
     text = sub(text, r"^interval = .*$", "interval = 100.0")
