@@ -901,7 +901,9 @@ BUDGET_RUNS = (  # name, group, overrides of BUDGET_BASE
 BUDGET_RUNS += (("dx1e-4-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 1.0e-4, "frac": 0.9}),
                 ("dx2.5e-5-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 2.5e-5, "frac": 0.9}),
                 ("bs-dx5e-5-f0.9", "interface on the body surface at the shipped PD step 0.9", {"iface": "body_surface", "frac": 0.9}),
-                ("bs-dx1e-4-f0.9", "interface on the body surface at the shipped PD step 0.9", {"dx": 1.0e-4, "iface": "body_surface", "frac": 0.9}))
+                ("bs-dx1e-4-f0.9", "interface on the body surface at the shipped PD step 0.9", {"dx": 1.0e-4, "iface": "body_surface", "frac": 0.9}),
+                ("bs-h0.05-f0.9", "fluid h, the shipped demo", {"h": 0.05, "iface": "body_surface", "frac": 0.9}),
+                ("bs-h0.0125-f0.9", "fluid h, the shipped demo", {"h": 0.0125, "iface": "body_surface", "frac": 0.9}))
 SLIP_RUNS = ("ibm-ns2", "ibm-ns4", "ibm-ns8", "ibm-slip0.02", "ibm-slip0.01", "ibm-retract0.3", "ibm-ns8-retract0.3")
 BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base value), run names
     ("fluid h (L0)", "h", ("h0.05", "base", "h0.0125")),
@@ -913,6 +915,7 @@ BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base val
     ("window dt (s)", "window", ("window3e-3", "base", "window7.5e-4")),
     ("marker spacing (h)", "markers", ("markers2", "base", "markers0.5")),
     ("PD dx (m) at the shipped PD step 0.9", "dx", ("dx1e-4-f0.9", "ibm-ns2", "dx2.5e-5-f0.9")),
+    ("fluid h (L0), the shipped demo (outline interface, PD step 0.9)", "h", ("bs-h0.05-f0.9", "bs-dx5e-5-f0.9", "bs-h0.0125-f0.9")),
 )
 
 
