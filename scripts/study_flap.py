@@ -160,11 +160,14 @@ def write_report(results, a):
         tip = s.get("tip", {}) if isinstance(s.get("tip"), dict) else {}
         def mm(k):
             return f"{1e3 * tip[k]:.4f}" if k in tip else "—"
+
+        def hz(f):  # null: no oscillation, or a ripple below the summary's ripple_threshold
+            return "—" if f is None else f"{f:.2f}"
         it = f"{s.get('coupling_iterations_mean', float('nan')):.2f} / {s.get('coupling_iterations_max', '—')}"
         cs = s.get("comm_share")
         jit = tip_jitter(r["out"]) if os.path.exists(os.path.join(r["out"], "structure_watch.csv")) else float("nan")
         lines.append(f"| {r['name']} | {r['re']:.0f} | {r['cd']:.0e} | {r['rc']} | {mm('final')} | {mm('mean')} | {mm('amplitude')} | "
-                     f"{tip.get('frequency_hz', 0):.2f} | {mm('max')} | {1e6 * jit:.2f} | {it} | {cs if cs is None else f'{cs:.3f}'} | {r['wall']:.0f} |")
+                     f"{hz(tip.get('frequency_hz'))} | {mm('max')} | {1e6 * jit:.2f} | {it} | {cs if cs is None else f'{cs:.3f}'} | {r['wall']:.0f} |")
     lines += ["", "jitter: rms of the tip's motion about its 0.5 s moving mean over the last half (the oscillation "
               "without the slow creep).", ""]
     # quantified findings of the document
@@ -202,7 +205,7 @@ def write_report(results, a):
             d = abs(m500 - f5) / abs(f5)
             text = (f"- Re = 500: mean {1e3 * m500:.4f} mm, {100 * d:.2f}% from the Re = 125 equilibrium "
                     f"({'within' if d < 0.05 else 'NOT within'} 5%); amplitude {1e3 * a500:.4f} mm over the last half "
-                    f"({'above' if a500 > 0.01 * abs(m500) else 'below'} 1% of the mean, f = {tipv('re500', 'frequency_hz'):.2f} Hz)")
+                    f"({'above' if a500 > 0.01 * abs(m500) else 'below'} 1% of the mean, f = {tipv('re500', 'frequency_hz') or 0:.2f} Hz; 0: none above the ripple threshold)")
             if "c1e5" in by:  # the oscillation above the coupling's noise floor (the Re = 125 run's)
                 def tip_std(out):
                     t, u = watch_series(out)
@@ -241,7 +244,7 @@ def write_report(results, a):
         for r in results:
             tip = r["summary"].get("tip", {}) if isinstance(r["summary"].get("tip"), dict) else {}
             f.write(f"{r['name']},{r['re']},{r['cd']},{r['rc']},{tip.get('final', '')},{tip.get('mean', '')},{tip.get('amplitude', '')},"
-                    f"{tip.get('frequency_hz', '')},{tip.get('max', '')},{r['summary'].get('coupling_iterations_mean', '')},{r['wall']:.1f}\n")
+                    f"{'' if tip.get('frequency_hz') is None else tip['frequency_hz']},{tip.get('max', '')},{r['summary'].get('coupling_iterations_mean', '')},{r['wall']:.1f}\n")
     print(path)
 
 
@@ -276,6 +279,13 @@ def tip_jitter(out, width_s=0.5):
     return (sum(x * x for x in res) / len(res)) ** 0.5
 
 
+# The flap scenes' [fluid.reference] (L0 = 1 cm, U0 = 2 cm/s, rho_f = 1000 kg/m^3): the output files are
+# SI (docs/conventions.md); the studies report some figures back in the fluid's units.
+FLAP_L0_M, FLAP_U0_M_S, FLAP_RHO_KG_M3 = 1.0e-2, 2.0e-2, 1000.0
+FLAP_T0_S = FLAP_L0_M / FLAP_U0_M_S                         # 0.5 s
+FLAP_F0_N_M = FLAP_RHO_KG_M3 * FLAP_U0_M_S ** 2 * FLAP_L0_M  # rho_f U0^2 L0 = 4e-3 N/m
+
+
 def load_noise(out, t_from=5.0, t_to=10.0):
     """The interface force's noise (issue 16 item 4): the relative standard deviation std/|mean| of the
     total force on the fluid (fluid_interface.csv: the accepted iterate of each window) in x and y over
@@ -287,15 +297,15 @@ def load_noise(out, t_from=5.0, t_to=10.0):
     it = [float(r["iterations"]) for r in rows]
     sel = [k for k in range(len(t)) if t_from <= t[k] <= t_to + 1e-9]
     res = {"t_from_s": t_from, "t_to_s": t_to, "windows": len(sel)}
-    for c, col in (("x", "force_on_fluid_x_nd"), ("y", "force_on_fluid_y_nd")):
-        f = [float(rows[k][col]) for k in sel]
+    for c, col in (("x", "force_on_fluid_x_N_m"), ("y", "force_on_fluid_y_N_m")):
+        f = [float(rows[k][col]) / FLAP_F0_N_M for k in sel]  # in rho_f U0^2 L0
         m = sum(f) / len(f)
         sd = (sum((x - m) ** 2 for x in f) / len(f)) ** 0.5
         res[f"force_{c}_mean_nd"], res[f"force_{c}_rel_std"] = m, sd / abs(m)
     res["iterations_mean"] = sum(it) / len(it)
     res["iterations_mean_window"] = sum(it[k] for k in sel) / len(sel)
     res["iterations_1_2_3plus"] = [sum(1 for x in it if x == 1), sum(1 for x in it if x == 2), sum(1 for x in it if x >= 3)]
-    res["slip_error_mean"] = sum(float(rows[k]["slip_error"]) for k in sel) / len(sel)
+    res["slip_error_mean"] = sum(float(rows[k]["slip_error_m_s"]) / FLAP_U0_M_S for k in sel) / len(sel)  # in U0
     return res
 
 
@@ -656,8 +666,10 @@ def rigid_study(names, end_time, out_root, docs, run=True):
             print(f"{name}: exit {rc}, {time.time() - t0:.0f} s wall, {c1.children_user - c0.children_user:.0f} s CPU", flush=True)
         b = np.genfromtxt(os.path.join(out, "fluid_bodies.csv"), delimiter=",", names=True)
         m = np.genfromtxt(os.path.join(out, "fluid_monitors.csv"), delimiter=",", names=True)
-        t, fx, fy, vw, uo = b["t"], b["flap_fx"], b["flap_fy"], None, None
-        tm, vw, uo = m["t"], m["v_wake"], m["u_outlet_wall"]
+        # the CSVs are SI: back to the fluid's units (T0, rho_f U0^2 L0, U0) for this study's figures
+        t, fx, fy = b["t_s"] / FLAP_T0_S, b["flap_fx_N_m"] / FLAP_F0_N_M, b["flap_fy_N_m"] / FLAP_F0_N_M
+        mon = lambda c: m[c + "_m_s"] / FLAP_U0_M_S
+        tm, vw, uo = m["t_s"] / FLAP_T0_S, mon("v_wake"), mon("u_outlet_wall")
         T = t[-1]
         half = t >= T / 2
         # unsteady from: the start of the last stretch, reaching the end of the run, in which the wake
@@ -678,13 +690,13 @@ def rigid_study(names, end_time, out_root, docs, run=True):
         rows.append(dict(name=name, h=h, lx=lx, dt=dt, re=re_, geometry=geometry, T=T, onset=onset,
                          fx_mean=fx[half].mean(), fx_std=fx[half].std(), fx_ptp=np.ptp(fx[half]), fx_f=ffx,
                          fy_std=fy[half].std(), vw_std=vw[tm >= T / 2].std(), vw_f=fpk, df=df,
-                         uo_min=uo[tm >= T / 2].min(), vo_std=m["v_outlet"][tm >= T / 2].std(),
-                         far=m["u_far_wall"][tm >= T / 2].std() if "u_far_wall" in m.dtype.names else None,
+                         uo_min=uo[tm >= T / 2].min(), vo_std=mon("v_outlet")[tm >= T / 2].std(),
+                         far=mon("u_far_wall")[tm >= T / 2].std() if "u_far_wall_m_s" in m.dtype.names else None,
                          steps=s.get("steps"), cpu=s.get("cpu_time_s")))
         ax = axes[:, 0 if geometry == "straight" else 1]
         ax[0].plot(t, 100 * (fx / fx[half].mean() - 1), lw=0.6, label=name)
         ax[1].plot(tm, vw, lw=0.6)
-        ax[2].plot(tm, m["v_outlet"], lw=0.6)
+        ax[2].plot(tm, mon("v_outlet"), lw=0.6)
     for c, title in ((0, "undeformed flap"), (1, "bent flap (a coupled run's last frame)")):
         ax = axes[:, c]
         ax[0].set_ylim(-3, 3)
@@ -759,7 +771,7 @@ def tip_against_load(d, period=0.36):
     w = np.genfromtxt(os.path.join(d, "structure_watch.csv"), delimiter=",", names=True)
     a = np.genfromtxt(os.path.join(d, "fluid_interface.csv"), delimiter=",", names=True)
     t, u = w["t_s"], 1e3 * w["A_ux_m"]
-    ta, load = a["t_s"], -a["force_on_fluid_x_nd"]  # the load on the structure = − the force on the fluid
+    ta, load = a["t_s"], -a["force_on_fluid_x_N_m"]  # the load on the structure = − the force on the fluid
     if len(t) != len(ta) or not np.allclose(t, ta):
         raise SystemExit(f"overshoot: {d}: the tip and the load are not on the same windows")
     dt = t[1] - t[0]
@@ -860,7 +872,8 @@ def overshoot_study(runs, docs, period=0.36, rho_s=2440.0, omega1=17.6):
 # t = 1.5 s on in the demo, docs/flap-demo-tip.csv); tip and drag are means over BUDGET_MEAN_S.
 BUDGET_T_S = 2.0
 BUDGET_MEAN_S = (1.5, 2.0)
-BUDGET_BASE = {"h": 0.025, "dx": 5.0e-5, "sc": True, "frac": 1.5e-5 / 2.88282e-5, "window": 1.5e-3, "markers": 1.0, "iface": "nodes"}  # the demo's dt_s = 1.5e-5 s
+BUDGET_BASE = {"h": 0.025, "dx": 5.0e-5, "sc": True, "frac": 1.5e-5 / 2.88282e-5, "window": 1.5e-3, "markers": 1.0, "iface": "nodes",
+               "ns": 2, "slip": 0.0, "retraction": 0.0}  # the demo's dt_s = 1.5e-5 s; ns, slip, retraction: the IBM forcing
 BUDGET_RUNS = (  # name, group, overrides of BUDGET_BASE
     ("base", "base", {}),
     ("dx2e-4", "PD dx (surface correction)", {"dx": 2.0e-4}),
@@ -882,7 +895,16 @@ BUDGET_RUNS = (  # name, group, overrides of BUDGET_BASE
     ("bs-dx1e-4", "PD dx, interface on the body surface", {"dx": 1.0e-4, "iface": "body_surface"}),
     ("bs-dx5e-5", "PD dx, interface on the body surface", {"iface": "body_surface"}),
     ("bs-dx1e-4-frac0.9", "shipped candidate", {"dx": 1.0e-4, "iface": "body_surface", "frac": 0.9}),
-)
+) + tuple((name, "IBM forcing (shipped PD step 0.9)", dict(over, frac=0.9)) for name, over in (
+    ("ibm-ns2", {}), ("ibm-ns4", {"ns": 4}), ("ibm-ns8", {"ns": 8}), ("ibm-slip0.02", {"slip": 0.02}),
+    ("ibm-slip0.01", {"slip": 0.01}), ("ibm-retract0.3", {"retraction": 0.3}), ("ibm-ns8-retract0.3", {"ns": 8, "retraction": 0.3})))
+BUDGET_RUNS += (("dx1e-4-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 1.0e-4, "frac": 0.9}),
+                ("dx2.5e-5-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 2.5e-5, "frac": 0.9}),
+                ("bs-dx5e-5-f0.9", "interface on the body surface at the shipped PD step 0.9", {"iface": "body_surface", "frac": 0.9}),
+                ("bs-dx1e-4-f0.9", "interface on the body surface at the shipped PD step 0.9", {"dx": 1.0e-4, "iface": "body_surface", "frac": 0.9}),
+                ("bs-h0.05-f0.9", "fluid h, the shipped demo", {"h": 0.05, "iface": "body_surface", "frac": 0.9}),
+                ("bs-h0.0125-f0.9", "fluid h, the shipped demo", {"h": 0.0125, "iface": "body_surface", "frac": 0.9}))
+SLIP_RUNS = ("ibm-ns2", "ibm-ns4", "ibm-ns8", "ibm-slip0.02", "ibm-slip0.01", "ibm-retract0.3", "ibm-ns8-retract0.3")
 BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base value), run names
     ("fluid h (L0)", "h", ("h0.05", "base", "h0.0125")),
     ("PD dx (m), surface correction", "dx", ("dx2e-4", "dx1e-4", "base")),
@@ -892,6 +914,8 @@ BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base val
     ("PD step / stability limit", "frac", ("frac0.9", "frac0.7", "base")),
     ("window dt (s)", "window", ("window3e-3", "base", "window7.5e-4")),
     ("marker spacing (h)", "markers", ("markers2", "base", "markers0.5")),
+    ("PD dx (m) at the shipped PD step 0.9", "dx", ("dx1e-4-f0.9", "ibm-ns2", "dx2.5e-5-f0.9")),
+    ("fluid h (L0), the shipped demo (outline interface, PD step 0.9)", "h", ("bs-h0.05-f0.9", "bs-dx5e-5-f0.9", "bs-h0.0125-f0.9")),
 )
 
 
@@ -927,6 +951,13 @@ def budget_scene(p, name, cpu, bin_dir):
     # the clamp layer: one horizon (3 dx) below the wall
     text = sub(text, r"min_m = \[0.015, -1.5e-4\]", f"min_m = [0.015, {-3 * p['dx']:.6g}]")
     text = sub(text, r"^end_time_s = .*$", f"end_time_s = {BUDGET_T_S:g}")
+    text = sub(text, r"^forcing_iterations = \S+", f"forcing_iterations = {p['ns']}")
+    if p["retraction"] > 0:
+        text = sub(text, r"^forcing_iterations = \S+", f"forcing_iterations = {p['ns']}\nretraction = {p['retraction']:g}")
+    if p["slip"] > 0:  # Breugem iterations to a slip tolerance (docs/ibm.md), at most 50
+        text = sub(text, r"^\[fluid.coupling\]$", f"[fluid.ibm]\nslip_tolerance = {p['slip']:g}\nmax_forcing_iterations = 50\n\n[fluid.coupling]")
+    # the shipped scene's interface line (and its comment) goes; BUDGET_BASE names the interface
+    text = re.sub(r'^interface = "[a-z_]+".*\n(?:^ +#.*\n)*', "", text, count=1, flags=re.M)
     if p["iface"] != "nodes":
         text = sub(text, r"^load_hold = .*$", f'load_hold = "constant"\ninterface = "{p["iface"]}"')
     text = sub(text, r"^interval = .*$", "interval = 100.0")
@@ -942,7 +973,7 @@ def budget_scene(p, name, cpu, bin_dir):
 
 def budget_key(p):
     """Runs with equal fluid grid, window, markers and outline share one fluid start-up."""
-    return (p["h"], p["window"], p["markers"], p["dx"], p["iface"])
+    return (p["h"], p["window"], p["markers"], p["dx"], p["iface"], p["ns"], p["slip"], p["retraction"])
 
 
 def run_budget(names, out_root, bin_dir, workers=2):
@@ -1021,13 +1052,17 @@ def budget_result(out):
     r["tip_m"] = float(np.mean(w["A_ux_m"][sel]))
     f = np.genfromtxt(os.path.join(out, "fluid_interface.csv"), delimiter=",", names=True)
     sel = (f["t_s"] >= a - 1e-9) & (f["t_s"] <= b + 1e-9)
-    r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_nd"][sel]))
+    if "force_on_fluid_x_N_m" in f.dtype.names:
+        r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_N_m"][sel])) / FLAP_F0_N_M
+    else:  # a run directory written before the fluid's CSVs were in SI
+        r["drag_nd"] = float(np.mean(-f["force_on_fluid_x_nd"][sel]))
     procs = s.get("processes", {})
     r["cpu"] = {k: v.get("cpu_time_s", 0.0) for k, v in procs.items()}
     r["cpu_total_s"] = sum(r["cpu"].values())
     r["wall_launch_s"] = s.get("wall_time_s", 0.0)
     r["iterations"] = s.get("mean_iterations", s.get("coupling_iterations_mean"))
     r["comm_share"] = s.get("comm_share")
+    r["slip_max"], r["slip_rms"] = s.get("slip_error_max"), s.get("slip_error_rms")
     return r
 
 
@@ -1038,6 +1073,38 @@ def observed_order(v, ratio):
         return None, None
     p = math.log(d1 / d2) / math.log(ratio)
     return p, v[2] + d2 / (ratio ** p - 1.0)
+
+
+def slip_table(res):
+    """Cost against slip (issue 16): the Breugem forcing iterations N_s, forcing to a slip tolerance,
+    and retraction, each on the shipped demo settings: slip error at the markers (end of the run,
+    in U0), the fluid's CPU time, and the tip against N_s = 2 (the demo)."""
+    ok = lambda n: res.get(n) is not None and "tip_m" in res[n]
+    if not ok("ibm-ns2"):
+        return ""
+    base = res["ibm-ns2"]
+    lines = ["Generated by `scripts/study_flap.py --budget --only ibm-ns2,ibm-ns4,ibm-ns8,ibm-slip0.02,ibm-slip0.01,ibm-retract0.3,ibm-ns8-retract0.3`.\n",
+             "The shipped demo (PD step 0.9 of its limit) to t = 2 s with the IBM forcing changed: N_s Breugem iterations, "
+             "or iterations to a slip tolerance (at most 50), or markers retracted r_d h into the flap (Breugem 2012). "
+             "Slip = max and rms over the markers of |U_marker − I u|, in U0, at the last step (the summary's "
+             "`slip_error_max`/`_rms`). Fluid CPU: the whole run, start-up included.\n",
+             "| forcing | slip max (U0) | slip rms (U0) | tip (mm, t = 1.5–2 s) | tip vs N_s = 2 | drag (nd) | fluid CPU (s) | iterations / window |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    label = {"ibm-ns2": "N_s = 2 (shipped)", "ibm-ns4": "N_s = 4", "ibm-ns8": "N_s = 8", "ibm-slip0.02": "slip tolerance 0.02",
+             "ibm-slip0.01": "slip tolerance 0.01", "ibm-retract0.3": "N_s = 2, retraction 0.3 h",
+             "ibm-ns8-retract0.3": "N_s = 8, retraction 0.3 h"}
+    for n in SLIP_RUNS:
+        if not ok(n):
+            if res.get(n) is not None:
+                lines.append(f"| {label[n]} | {res[n].get('failed', 'failed')} | | | | | | |")
+            continue
+        r = res[n]
+        f = lambda v: "—" if v is None else f"{v:.4f}"
+        it = r.get("iterations")
+        lines.append(f"| {label[n]} | {f(r['slip_max'])} | {f(r['slip_rms'])} | {1e3 * r['tip_m']:.4f} | "
+                     f"{100 * (r['tip_m'] - base['tip_m']) / base['tip_m']:+.3f} % | {r['drag_nd']:.4f} | "
+                     f"{r['cpu'].get('fluid', 0.0):.1f} | {'—' if it is None else f'{it:.3f}'} |")
+    return "\n".join(lines) + "\n"
 
 
 def budget_table(out_root, docs):
@@ -1083,16 +1150,27 @@ def budget_table(out_root, docs):
             f"Every run is the demo scene (`configs/flap_re125_c1e5.toml`: fluid h = {BUDGET_BASE['h']:g} L0, PD dx = "
             f"{BUDGET_BASE['dx']:g} m with the surface correction, PD step {BUDGET_BASE['frac']:g} of its stability limit, window "
             f"{BUDGET_BASE['window']:g} s, markers every {BUDGET_BASE['markers']:g} h) with ONE setting changed, run to t = "
-            f"{BUDGET_T_S:g} s; tip = point A's x displacement and drag = the x force on the flap (−`force_on_fluid_x_nd`, "
+            f"{BUDGET_T_S:g} s; tip = point A's x displacement and drag = the x force on the flap (−`force_on_fluid_x_N_m` / ρ_f U0² L0, "
             f"nondimensional), both means over t = {BUDGET_MEAN_S[0]:g}–{BUDGET_MEAN_S[1]:g} s (the demo's tip is within 0.1 % "
             "of its t = 5–10 s mean from t = 1.5 s on). Changes are relative to the finest level. Observed order "
             "p = ln((v₁ − v₀)/(v₂ − v₁))/ln(r), r the level ratio; 'finest − Richardson' is the finest level's distance "
             "from the Richardson extrapolation with that p. CPU times are per process (load-independent up to cache "
             "effects); wall times were measured on the shared 2-core machine under the load shown.\n\n")
+    study = os.path.join(docs, "flap-study.md")
+    slip = slip_table(res)
+    if slip:  # §6c has its own markers: the forcing runs can be redone without the one-at-a-time runs
+        body = open(study).read()
+        a, b = "<!-- slip:begin (scripts/study_flap.py --budget --only ibm-...) -->", "<!-- slip:end -->"
+        if a in body and b in body:
+            body = body[:body.index(a) + len(a)] + "\n" + slip + body[body.index(b):]
+            open(study, "w").write(body)
+    if res.get("base") is None:  # only the forcing runs here: leave §6a/6b (their runs are elsewhere) alone
+        print("\n".join(l for l in lines if "not run" not in l))
+        print(slip)
+        return slip
     text = head + "\n".join(lines) + "\n" + "\n".join(runs) + "\n\n" + speed_error_table(res, par)
     open(os.path.join(docs, "flap-budget.md"), "w").write(text)
     # the same text in docs/flap-study.md §6, between its markers
-    study = os.path.join(docs, "flap-study.md")
     body = open(study).read()
     a, b = "<!-- budget:begin (scripts/study_flap.py --budget) -->", "<!-- budget:end -->"
     if a in body and b in body:

@@ -1,6 +1,7 @@
 // fsi-coupler --scene F --out DIR [--endpoint E] [--check]
 // Binds the ROUTER on [coupling].endpoint (or --endpoint), writes DIR/coupler.endpoint, runs
 // the coupling and writes DIR/coupling.csv and DIR/coupler.summary.json (also on failure).
+#include <io/process_args.hpp>
 
 #include <csignal>
 #include <filesystem>
@@ -8,7 +9,6 @@
 #include <iostream>
 
 #include "checkpoint/checkpoint.hpp"
-#include "cli/cli.hpp"
 #include "core/coupler.hpp"
 #include "scene/scene.hpp"
 
@@ -34,17 +34,12 @@ void write_summary(const std::string& out, const std::string& name, nlohmann::js
 }  // namespace
 
 int main(int argc, char** argv) {
-  fsi::cli::CommandLine app{"fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)"};
-  std::string scene_path, out, endpoint, name = "coupler";
-  bool check = false;
-  long restart = -1;
-  app.option("--scene", scene_path, "scene file (TOML)", true);
-  app.option("--out", out, "output directory");
-  app.option("--endpoint", endpoint, "endpoint to bind (overrides [coupling].endpoint)");
-  app.option("--name", name, "process name (for the summary file)");
-  app.flag("--check", check, "validate [coupling] and exit");
-  app.option("--restart", restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
-  if (const int rc = app.parse(argc, argv); rc >= 0) return rc;
+  const auto args = fsi::io::parse_process_args(
+      argc, argv, "fsi-coupler: the coupling process (time windows, mapping, unit conversion, watchdog)", {.name = "coupler"},
+      {.endpoint = "endpoint to bind (overrides [coupling].endpoint)",
+       .name = "process name (for the summary file)",
+       .check = "validate [coupling] and exit"});
+  const auto& [scene_path, out, endpoint, name, check, restart] = args;
   fsi::transport::retain_freed_memory();  // no fresh pages for each window's messages (buffer_pool.hpp)
   fsi::coupler::CouplerConfig cfg;
   try {

@@ -2,6 +2,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cstdlib>
+
+#include "io/process_args.hpp"
+
 namespace fsi::cli {
 
 CommandLine::CommandLine(const std::string& description) : app_(std::make_unique<CLI::App>(description)) {}
@@ -25,3 +29,25 @@ int CommandLine::parse(int argc, char** argv) {
 }
 
 }  // namespace fsi::cli
+
+namespace fsi::io {
+
+ProcessArgs parse_process_args(int argc, char** argv, const std::string& description, ProcessArgs defaults,
+                               const ProcessHelp& help) {
+  CLI::App app{description};
+  ProcessArgs& a = defaults;
+  app.add_option("--scene", a.scene_path, "scene file (TOML)")->required();
+  app.add_option("--out", a.out_dir, "output directory");
+  app.add_option("--endpoint", a.endpoint, help.endpoint);
+  app.add_option("--name", a.name, help.name);
+  app.add_flag("--check", a.check, help.check);
+  app.add_option("--restart", a.restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    std::exit(app.exit(e));
+  }
+  return defaults;
+}
+
+}  // namespace fsi::io

@@ -1,5 +1,6 @@
 // fsi-structure: the peridynamics participant. Standalone (no [coupling]) it runs the scene's
 // [structure] table through StructureRun. Exit codes per docs/conventions.md.
+#include <io/process_args.hpp>
 #include <fsi/fracture/fracture_run.hpp>
 
 #include <unistd.h>
@@ -7,22 +8,14 @@
 #include <chrono>
 #include <iostream>
 
-#include "cli/cli.hpp"
 #include "fsi/structure/coupled.hpp"
 #include "fsi/structure/structure_run.hpp"
 
 int main(int argc, char** argv) {
-  fsi::cli::CommandLine app{"fsi-structure: bond-based peridynamics participant"};
-  std::string scene_path, out_dir = "out", endpoint, name = "structure";
-  bool check = false;
-  long restart = -1;
-  app.option("--scene", scene_path, "scene file (TOML)", true);
-  app.option("--restart", restart, "coupled runs: resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
-  app.option("--out", out_dir, "output directory");
-  app.option("--endpoint", endpoint, "coupler endpoint (coupled runs)");
-  app.option("--name", name, "participant name");
-  app.flag("--check", check, "validate the [structure] table and exit");
-  if (const int rc = app.parse(argc, argv); rc >= 0) return rc;
+  const auto args = fsi::io::parse_process_args(argc, argv, "fsi-structure: bond-based peridynamics participant",
+                                                {.out_dir = "out", .name = "structure"},
+                                                {.check = "validate the [structure] table and exit"});
+  const auto& [scene_path, out_dir, endpoint, name, check, restart] = args;
 
   const auto start = std::chrono::steady_clock::now();
   auto wall = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };

@@ -3,7 +3,7 @@
 # (src/beam_app.cpp), the coupled participant adapter (adapter/) and the executable `fsi-beam` (app/).
 add_library(fsi_beam src/beam.cpp)
 target_include_directories(fsi_beam PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fsi_beam PUBLIC Eigen3::Eigen)
+target_link_libraries(fsi_beam PUBLIC Eigen3::Eigen PRIVATE fsi::io)  # io::fmt in messages
 add_library(fsi::beam ALIAS fsi_beam)
 
 add_library(fsi_beam_app src/beam_app.cpp)
@@ -12,4 +12,4 @@ add_library(fsi::beam_app ALIAS fsi_beam_app)
 
 add_subdirectory(adapter)  # the coupled beam participant (docs/beam.md)
 add_executable(fsi-beam app/main.cpp)
-target_link_libraries(fsi-beam PRIVATE fsi::beam_adapter fsi_beam_app CLI11::CLI11)
+target_link_libraries(fsi-beam PRIVATE fsi::beam_adapter fsi_beam_app fsi::cli)

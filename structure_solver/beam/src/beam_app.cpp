@@ -85,13 +85,13 @@ BeamScene read_beam_scene(const scene::Table& st, bool coupled) {
     sc.rho_inf = t->number_or("rho_inf", sc.scheme == "newmark" ? 1.0 : 0.8, Range::between(0.0, 1.0));
     if (sc.analysis == "dynamic") {
       sc.dt_s = t->number("dt_s", Range::positive());
-      if (coupled) {
-        t->finish({"end_time_s"});  // the coupler decides the windows
-      } else {
-        sc.end_time_s = t->number("end_time_s", Range::positive());
-      }
+      if (!coupled) sc.end_time_s = t->number("end_time_s", Range::positive());
     }
-    t->finish();
+    if (coupled) {
+      t->finish({"end_time_s"});  // the coupler decides the windows; end_time_s is accepted and unused
+    } else {
+      t->finish();
+    }
   } else if (sc.analysis == "dynamic") {
     st.fail("time", "missing table [structure.time] with dt_s and end_time_s (required for analysis = \"dynamic\")");
   }
@@ -396,7 +396,7 @@ void BeamOutput::fill_summary(io::PartSummary& sum, const beam::BeamSolver& s) c
       const double a = defl_hist_[k - 1] - mean, b = defl_hist_[k] - mean;
       if (a < 0 && b >= 0) up.push_back(t_hist_[k] - (t_hist_[k] - t_hist_[k - 1]) * b / (b - a));
     }
-    if (up.size() >= 3) h["tip_frequency_hz"] = double(up.size() - 1) / (up.back() - up.front());
+    h["tip_frequency_hz"] = up.size() >= 3 ? nlohmann::json(double(up.size() - 1) / (up.back() - up.front())) : nlohmann::json();  // null: < 2 periods
   }
   // Linear (small-deflection) cantilever reference for the scene's transverse loads:
   // P L³/(3 EI) + q L⁴/(8 EI) + b A L⁴/(8 EI) (Timoshenko & Gere; shear flexibility ignored).
