@@ -25,7 +25,7 @@ endif()
 # Unity (jumbo) build of the libraries and programs: each target compiles its sources as one or two
 # translation units, so the heavy headers (Eigen, nlohmann/json, toml++, zmq, FlatBuffers) are parsed
 # once per target instead of once per file. It cuts the demo's compile time by a third
-# (docs/flap-study.md, "First run"); tests and benchmarks stay one file per unit. A file whose
+# (docs/flap-study.md §6g); tests and benchmarks stay one file per unit. A file whose
 # file-local names clash with a sibling's carries SKIP_UNITY_BUILD_INCLUSION in its CMakeLists.txt.
 option(FSI_UNITY_BUILD "Compile each library and program as one translation unit per target (faster fresh builds)" ON)
 set(FSI_SANITIZE_OPT "-O1" CACHE STRING "Optimisation level of the FSI_SANITIZE build (replaces the build type's)")
@@ -88,7 +88,7 @@ foreach(dir protocol coupler fluid_solver structure_solver)
 endforeach()
 # Cold code at -O1: the programs' main()s, their command-line parsing (CLI11), the launcher
 # and the scene reader run once per process, so -O3 buys nothing there but compile time (about a
-# fifth of these units' time; docs/flap-study.md, "First run"). No solver arithmetic lives in them.
+# fifth of these units' time; docs/flap-study.md §6g). No solver arithmetic lives in them.
 option(FSI_COLD_O1 "Compile the run-once code (main()s, launcher, scene reader) at -O1" ON)
 if(FSI_COLD_O1 AND NOT FSI_SANITIZE)
   foreach(t fsi-launch fsi-coupler fsi-fluid fsi-structure fsi_scene fsi_cli)

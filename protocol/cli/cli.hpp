@@ -1,7 +1,7 @@
 #pragma once
 // The programs' command lines: named options, positionals and flags, parsed by CLI11 behind this
 // small interface. CLI11 (Debian's 2.1) is header-only and costs several CPU-seconds per unit that
-// includes it; compiled here once instead of in every main() (docs/flap-study.md, "First run").
+// includes it; compiled here once instead of in every main() (docs/flap-study.md §6g).
 #include <memory>
 #include <string>
 

@@ -1,7 +1,7 @@
 // The command line every fsi process takes (docs/conventions.md):
 //   --scene F.toml (required)  --out DIR  --endpoint E  --name NAME  --check  --restart WINDOW
 // Compiled once in protocol/cli/cli.cpp (link fsi::cli): CLI11 is header-only and costs several
-// CPU-seconds in every unit that includes it (docs/flap-study.md §6e).
+// CPU-seconds in every unit that includes it (docs/flap-study.md §6g).
 #pragma once
 #include <string>
 
