@@ -9,6 +9,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 
@@ -30,13 +32,24 @@ struct CoupledRun {
   fs::path out;
 };
 
-CoupledRun launch(const std::string& scene) {
+// `edits`: (text, replacement) pairs applied to the scene, run from a copy (one source of the set-up)
+CoupledRun launch(const std::string& scene, const std::vector<std::pair<std::string, std::string>>& edits = {}) {
   CoupledRun r;
   r.out = fs::temp_directory_path() / ("fsi-th-" + scene + "-" + std::to_string(::getpid()));
   fs::remove_all(r.out);
-  const auto done = fsi::testing::Launch(src + "/configs/turek_hron/" + scene + ".toml", r.out, r.out.string() + ".log",
-                                         {"--timeout", "300"})
-                        .finish(600);
+  fs::path path = src + "/configs/turek_hron/" + scene + ".toml";
+  if (!edits.empty()) {
+    std::ifstream in(path);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (const auto& [from, to] : edits) {
+      const auto at = text.find(from);
+      if (at == std::string::npos) throw std::runtime_error(path.string() + " has no '" + from + "' to edit");
+      text.replace(at, from.size(), to);
+    }
+    path = r.out.string() + ".toml";
+    std::ofstream(path) << text;
+  }
+  const auto done = fsi::testing::Launch(path, r.out, r.out.string() + ".log", {"--timeout", "300"}).finish(600);
   r.code = done.code, r.log = done.output, r.summary = done.summary;
   return r;
 }
@@ -52,6 +65,13 @@ double sign_flip_fraction(const std::vector<double>& uy) {
     if ((a > 0) != (b > 0)) ++flips;
   }
   return n > 0 ? double(flips) / n : 0.0;
+}
+
+std::vector<double> beam_tip_column(const CoupledRun& r, const std::string& column) {
+  std::vector<double> v;
+  const Table t = read_csv(r.out / "structure_tip.csv");
+  for (auto& row : t.rows) v.push_back(row[t.col(column)]);
+  return v;
 }
 
 std::vector<double> tip_uy(const CoupledRun& r, bool beam) {
@@ -134,11 +154,23 @@ TEST(TurekHron, Fsi1CoarseBeamIsSteadyInABandAndItsDragIsTheSumOfItsParts) {
 }
 
 // ρ_s/ρ_f = 1 (FSI3) and 10 (FSI2) at the solvers' defaults: stable through the start of the ramp.
-// Only the start: the beam on FSI3 at this resolution still grows an odd-even tip rotation from
-// t ≈ 1 s (open, docs/benchmarks.md); a run that long does not fit the default suite.
 TEST(TurekHron, Fsi3CoarseBeamAtDensityRatioOneStartsStably) {
   const CoupledRun r = launch("test_fsi3_beam");
   expect_stable(r, 300, true);
+  fs::remove_all(r.out);
+}
+// ρ_s/ρ_f = 1 (FSI3, D/h 10) to t = 1 s at the beam's coupled defaults (docs/beam.md "Stability at
+// ρ_s/ρ_f = 1"). With Newmark (ρ∞ = 1, the old default) the odd-even mode grew ×14 per 0.1 s from
+// t ≈ 0.3 s, the tip rotation alternated every window from t ≈ 0.5 s and the fluid's CFL check
+// stopped the run at t = 0.77 s; generalised-α with ρ∞ = 0 (the default now) runs it smoothly.
+TEST(TurekHron, Fsi3CoarseBeamAtDensityRatioOneHasNoOddEvenModeToOneSecond) {
+  const CoupledRun r = launch("test_fsi3_beam", {{"windows = 300", "windows = 1000"}, {"end_time = 0.3", "end_time = 1.0"}});
+  expect_stable(r, 1000, true);
+  // the tip rotation over the last 0.2 s: a smooth motion sampled per window (1 ms) hardly ever
+  // reverses; the odd-even mode reverses it every window (measured: 1.00 before, 0.00 after)
+  const auto rot = beam_tip_column(r, "tip_rotation_rad");
+  ASSERT_GE(rot.size(), 1000u);
+  EXPECT_LT(sign_flip_fraction({rot.end() - 200, rot.end()}), 0.25);
   fs::remove_all(r.out);
 }
 TEST(TurekHron, Fsi3CoarsePeridynamicsIsStable) {

@@ -54,6 +54,15 @@ int main(int argc, char** argv) {
                      "set [structure] elements <= %d (length / h) if the tip rotation alternates window by window\n",
                      scene_path.c_str(), sc.elements, le_m, h_m, int(std::floor(sc.geometry.length_m / h_m)));
     }
+    // A coupled beam integrated with ρ∞ > 0 (Newmark's is 1) keeps the modes the coupling window
+    // cannot resolve; on Turek–Hron FSI3 (ρ_s/ρ_f = 1, D/h 10) they grew window by window until the
+    // fluid's CFL check stopped the run at ρ∞ = 1, 0.5 and 0.2 (docs/beam.md "Stability at ρ_s/ρ_f = 1").
+    if (coupled && sc.rho_inf > fsi::beam_app::kCoupledRhoInf)
+      std::fprintf(stderr,
+                   "fsi-beam: warning: %s: [structure.time] scheme = \"%s\" with rho_inf = %g: a coupled beam at "
+                   "rho_s/rho_f ~ 1 grew an odd-even mode so (Turek-Hron FSI3, docs/beam.md); remove scheme and "
+                   "rho_inf (the coupled default: generalized-alpha, rho_inf = 0) if the tip alternates window by window\n",
+                   scene_path.c_str(), sc.scheme.c_str(), sc.rho_inf);
     if (restart >= 0 && !coupled)
       throw fsi::scene::SceneError(scene_path + ": --restart resumes a coupled run; this scene has no [coupling]");
     (void)fsi::beam_app::make_run(sc);  // the model's own checks (geometry, material)

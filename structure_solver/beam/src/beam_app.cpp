@@ -81,8 +81,13 @@ BeamScene read_beam_scene(const scene::Table& st, bool coupled) {
   m.finish();
 
   if (auto t = st.sub_opt("time")) {
-    sc.scheme = t->string_or("scheme", "newmark", {"newmark", "generalized-alpha"});
-    sc.rho_inf = t->number_or("rho_inf", sc.scheme == "newmark" ? 1.0 : 0.8, Range::between(0.0, 1.0));
+    // Coupled, the default is generalised-α with ρ∞ = 0 (docs/beam.md "Stability at ρ_s/ρ_f = 1"):
+    // the partitioned window (held load, window-mean marker velocity) feeds the beam's modes near
+    // and above the window's Nyquist rate, which Newmark (ρ∞ = 1) keeps undamped; on Turek–Hron
+    // FSI3 they grew ×14 per 0.1 s at ρ∞ = 1, ×10 at 0.5, ×7 per 0.2 s at 0.2, and not at 0.
+    sc.scheme = t->string_or("scheme", coupled ? "generalized-alpha" : "newmark", {"newmark", "generalized-alpha"});
+    sc.rho_inf = t->number_or("rho_inf", sc.scheme == "newmark" ? 1.0 : (coupled ? kCoupledRhoInf : 0.8),
+                              Range::between(0.0, 1.0));
     if (sc.analysis == "dynamic") {
       sc.dt_s = t->number("dt_s", Range::positive());
       if (!coupled) sc.end_time_s = t->number("end_time_s", Range::positive());
@@ -190,8 +195,8 @@ BeamScene read_peridynamics_scene(const scene::Table& st, bool coupled) {
     st.fail("spacing_m", "fsi-beam reads a peridynamics [structure] only in a coupled scene; for a standalone run "
                          "write the beam's own keys (docs/beam.md)");
   sc.analysis = "dynamic";
-  sc.scheme = "generalized-alpha";  // damps the unresolved axial modes; ρ∞ = 0.8 leaves the bending modes alone
-  sc.rho_inf = 0.8;
+  sc.scheme = "generalized-alpha";  // damps the modes the coupling window cannot resolve (as read_beam_scene)
+  sc.rho_inf = kCoupledRhoInf;
   const std::string dim = st.string("dimension", {"1d", "plane_stress", "plane_strain"});
   if (dim == "1d") st.fail("dimension", "a 1d chain has no bending; use solver = \"peridynamics\"");
   // Bond-based PD fixes Poisson's ratio (seed eq. 2.9): 1/4 in plane strain, 1/3 in plane stress;
@@ -416,6 +421,7 @@ void BeamOutput::fill_summary(io::PartSummary& sum, const beam::BeamSolver& s) c
   sum.data["EI_N_m2"] = sec.EI;
   sum.data["theory"] = sc_.material.timoshenko ? "Timoshenko" : "Euler-Bernoulli";
   sum.data["scheme"] = sc_.analysis == "static" ? "static" : sc_.scheme;
+  if (sc_.analysis != "static" && sc_.scheme == "generalized-alpha") sum.data["rho_inf"] = sc_.rho_inf;
 }
 
 int run_standalone(const BeamScene& sc, const std::filesystem::path& out_dir, const std::string& name,
