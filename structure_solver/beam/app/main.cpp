@@ -40,6 +40,8 @@ int main(int argc, char** argv) {
       // and generalised-alpha alike) while 20 elements (1.75 h) ran stably to 5 s (docs/benchmarks.md).
       // The IBM cannot resolve a section rotation over less than a cell, so nothing damps that mode.
       // Necessary, not sufficient: FSI3 (D/h 10) still grows the mode with 20 elements (1.75 h).
+      // Both were Newmark runs: at the coupled default (generalised-α, ρ∞ = 0) the same FSI1 with 70
+      // elements ran stably to 6 s (docs/beam.md "Stability at ρ_s/ρ_f = 1"), so it warns only at ρ∞ > 0.
       const auto fluid = root.sub("fluid");
       const auto d = fluid.sub("domain");
       const double L0 = fluid.has("reference") ? fluid.sub("reference").number("length_m") : 1.0;
@@ -47,7 +49,7 @@ int main(int argc, char** argv) {
       const double le_m = sc.geometry.length_m / double(sc.elements);
       // A warning, not a refusal: the document's coarse flap runs stably with elements of h/2
       // (flap_coarse_test_beam, 200 windows, the restart and solver-swap tests).
-      if (le_m < h_m)
+      if (le_m < h_m && sc.rho_inf > fsi::beam_app::kCoupledRhoInf)
         std::fprintf(stderr,
                      "fsi-beam: warning: %s: the beam's %d elements are %.3g m long, shorter than the fluid's cells "
                      "(h = %.3g m); on Turek-Hron FSI1 such a beam grew an odd-even tip rotation (docs/benchmarks.md): "
