@@ -160,14 +160,14 @@ TEST(TurekHron, Fsi3CoarseBeamAtDensityRatioOneStartsStably) {
   fs::remove_all(r.out);
 }
 // ρ_s/ρ_f = 1 (FSI3, D/h 10) to t = 1 s at the beam's coupled defaults (docs/beam.md "Stability at
-// ρ_s/ρ_f = 1"). With Newmark (ρ∞ = 1, the old default) the odd-even mode grew ×14 per 0.1 s from
-// t ≈ 0.3 s, the tip rotation alternated every window from t ≈ 0.5 s and the fluid's CFL check
-// stopped the run at t = 0.77 s; generalised-α with ρ∞ = 0 (the default now) runs it smoothly.
+// ρ_s/ρ_f = 1"). With Newmark (ρ∞ = 1, the old default) the odd-even mode grows about ×6 per 0.1 s
+// from t ≈ 0.4 s, the tip rotation reverses every window over 0.8–1 s and the fluid's CFL check
+// stops the run at t = 1.08 s; generalised-α with ρ∞ = 0 (the default now) runs it smoothly.
 TEST(TurekHron, Fsi3CoarseBeamAtDensityRatioOneHasNoOddEvenModeToOneSecond) {
   const CoupledRun r = launch("test_fsi3_beam", {{"windows = 300", "windows = 1000"}, {"end_time = 0.3", "end_time = 1.0"}});
   expect_stable(r, 1000, true);
   // the tip rotation over the last 0.2 s: a smooth motion sampled per window (1 ms) hardly ever
-  // reverses; the odd-even mode reverses it every window (measured: 1.00 before, 0.00 after)
+  // reverses; the odd-even mode reverses it every window (measured: 1.00 with Newmark, 0.04 after)
   const auto rot = beam_tip_column(r, "tip_rotation_rad");
   ASSERT_GE(rot.size(), 1000u);
   EXPECT_LT(sign_flip_fraction({rot.end() - 200, rot.end()}), 0.25);
