@@ -3,7 +3,8 @@
 //  - FSI1 to t = 4 s: stable, the tip and the composite drag within a loose band of the published
 //    values (coarse: the band is wide), and the composite drag/lift exactly the sum of its parts;
 //  - FSI2 and FSI3 for the first 0.3 s (inside the inflow ramp): stable at the solvers' defaults,
-//    no window-by-window sign flip of the tip's motion (the beam's old failure at ρ_s/ρ_f = 1).
+//    no window-by-window sign flip of the tip's motion (the beam's old failure at ρ_s/ρ_f = 1);
+//  - the beam on FSI3 to t = 1 s, long enough for that odd-even mode to grow at the old default.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -172,6 +173,7 @@ TEST(TurekHron, Fsi3CoarseBeamAtDensityRatioOneHasNoOddEvenModeToOneSecond) {
   ASSERT_GE(rot.size(), 1000u);
   EXPECT_LT(sign_flip_fraction({rot.end() - 200, rot.end()}), 0.25);
   fs::remove_all(r.out);
+  fs::remove(r.out.string() + ".toml");
 }
 TEST(TurekHron, Fsi3CoarsePeridynamicsIsStable) {
   const CoupledRun r = launch("test_fsi3");

@@ -82,9 +82,8 @@ BeamScene read_beam_scene(const scene::Table& st, bool coupled) {
 
   if (auto t = st.sub_opt("time")) {
     // Coupled, the default is generalised-α with ρ∞ = 0 (docs/beam.md "Stability at ρ_s/ρ_f = 1"):
-    // the partitioned window (held load, window-mean marker velocity) feeds the beam's modes near
-    // and above the window's Nyquist rate, which Newmark (ρ∞ = 1) keeps undamped; on Turek–Hron
-    // FSI3 they grew ×14 per 0.1 s at ρ∞ = 1, ×10 at 0.5, ×7 per 0.2 s at 0.2, and not at 0.
+    // on Turek–Hron FSI3 (D/h 10) a window-by-window mode of the tip grew ×14 per 0.1 s at ρ∞ = 1
+    // (Newmark), about ×10 at 0.5, ×4–7 per 0.2 s at 0.2, and not at 0.
     sc.scheme = t->string_or("scheme", coupled ? "generalized-alpha" : "newmark", {"newmark", "generalized-alpha"});
     sc.rho_inf = t->number_or("rho_inf", sc.scheme == "newmark" ? 1.0 : (coupled ? kCoupledRhoInf : 0.8),
                               Range::between(0.0, 1.0));

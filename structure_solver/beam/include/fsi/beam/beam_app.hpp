@@ -20,13 +20,13 @@ struct Watch {
   beam::Vec2 point_m = beam::Vec2::Zero();
 };
 
-// `[structure.coupling]`, the keys of the peridynamics participant's table (docs/fsi.md §2) that a
-// beam can honour; the stabilisations it does not implement are refused unless zero.
 // The coupled beam's default spectral radius at ωΔt → ∞ (generalised-α, Chung & Hulbert 1993):
 // asymptotic annihilation. Second order still; at the flag's modes (ωΔt ≈ 0.003 on FSI3) its
 // numerical damping is negligible (docs/beam.md "Stability at ρ_s/ρ_f = 1").
 inline constexpr double kCoupledRhoInf = 0.0;
 
+// `[structure.coupling]`, the keys of the peridynamics participant's table (docs/fsi.md §2) that a
+// beam can honour; the stabilisations it does not implement are refused unless zero.
 struct CouplingOptions {
   bool linear_load = false;          // load_hold = "linear": ramp from the previous window's load
   bool window_mean_velocity = true;  // write (u_{k+1} − u_k)/Δt_w, else the instantaneous velocity
