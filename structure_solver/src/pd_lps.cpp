@@ -198,24 +198,28 @@ long LpsKernel::forces_impl(PdModel& M) {
   return flags;
 }
 
+template <class F>
+void LpsKernel::for_each_intact_bond(const PdModel& M, F&& f) const {
+  for (std::size_t k = 0; k < M.off_.size(); ++k) {
+    const auto& o = M.off_[k];
+    const double b = omega_[k] * o.beta * M.dV_;
+    for (int g = 0; g < M.ns_; ++g)
+      if (M.intact_[k][g]) f(o, b, g, long(g + o.shift));
+  }
+}
+
 std::vector<double> LpsKernel::strain_energy_density_J_m3(const PdModel& M) const {
   auto& self = const_cast<LpsKernel&>(*this);   // scratch arrays only; no bond breaks (fracture off here)
   auto& model = const_cast<PdModel&>(M);
   self.family_sums<false>(model);
   const int ns = M.ns_;
   std::vector<double> dev(ns, 0.0);
-  for (std::size_t k = 0; k < M.off_.size(); ++k) {
-    const auto& o = M.off_[k];
-    const double w = omega_[k] * o.beta * M.dV_;
-    for (int g = 0; g < ns; ++g)
-      if (M.intact_[k][g]) {
-        const long h = g + o.shift;
-        const double ex = o.xi_x + M.ux_[h] - M.ux_[g], ey = o.xi_y + M.uy_[h] - M.uy_[g];
-        const double e = std::sqrt(ex * ex + ey * ey) - o.length;
-        const double eg = e - 0.5 * theta_[g] * o.length, eh = e - 0.5 * theta_[h] * o.length;  // e^d at each end
-        dev[g] += w * eg * eg; dev[h] += w * eh * eh;
-      }
-  }
+  for_each_intact_bond(M, [&](const auto& o, double w, int g, long h) {
+    const double ex = o.xi_x + M.ux_[h] - M.ux_[g], ey = o.xi_y + M.uy_[h] - M.uy_[g];
+    const double e = std::sqrt(ex * ex + ey * ey) - o.length;
+    const double eg = e - 0.5 * theta_[g] * o.length, eh = e - 0.5 * theta_[h] * o.length;  // e^d at each end
+    dev[g] += w * eg * eg, dev[h] += w * eh * eh;
+  });
   std::vector<double> W(M.num_nodes(), 0.0);
   for (int n = 0; n < M.num_nodes(); ++n) {
     const int g = M.site_of_[n];
@@ -238,28 +242,17 @@ double LpsKernel::max_row_stiffness(const PdModel& M) const {
   std::vector<double> m, S(ns, 0.0), row(ns, 0.0);
   weighted_volume(M, m);
   if (!actual_family_) m = m_bulk_;
-  for (std::size_t k = 0; k < M.off_.size(); ++k) {
-    const auto& o = M.off_[k];
-    const double b = omega_[k] * o.beta * M.dV_;
-    for (int g = 0; g < ns; ++g)
-      if (M.intact_[k][g]) { S[g] += b * o.length; S[g + o.shift] += b * o.length; }
-  }
+  for_each_intact_bond(M, [&](const auto& o, double b, int g, long h) { S[g] += b * o.length, S[h] += b * o.length; });
   const double kd = 2 * kappa_ + 4 * mu_;  // dilatation through det F (and its e^d coupling): |∂C/∂θ| ≤ κ' + 2μ
   auto p = [&](long g) { return m[g] > 0 ? kd / m[g] : 0.0; };
   auto Qs = [&](long g) { return m[g] > 0 ? 8 * mu_ / m[g] : 0.0; };
   for (int g = 0; g < ns; ++g)
     if (m[g] > 0) row[g] += p(g) * 4 * S[g] * S[g] / m[g];
-  for (std::size_t k = 0; k < M.off_.size(); ++k) {
-    const auto& o = M.off_[k];
-    const double b = omega_[k] * o.beta * M.dV_;
-    for (int g = 0; g < ns; ++g)
-      if (M.intact_[k][g]) {
-        const long h = g + o.shift;
-        const double dev = 2 * b * (Qs(g) + Qs(h));
-        row[g] += dev + b * o.length * p(h) * 4 * S[h] / m[h];
-        row[h] += dev + b * o.length * p(g) * 4 * S[g] / m[g];
-      }
-  }
+  for_each_intact_bond(M, [&](const auto& o, double b, int g, long h) {
+    const double dev = 2 * b * (Qs(g) + Qs(h));
+    row[g] += dev + b * o.length * p(h) * 4 * S[h] / m[h];
+    row[h] += dev + b * o.length * p(g) * 4 * S[g] / m[g];
+  });
   return 0.5 * *std::max_element(row.begin(), row.end());
 }
 

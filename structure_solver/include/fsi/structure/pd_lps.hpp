@@ -57,6 +57,9 @@ class LpsKernel {
   template <bool Fracture> long forces_impl(PdModel& model);
   template <bool Fracture> long family_sums(PdModel& model);
   void weighted_volume(const PdModel& model, std::vector<double>& m) const;  // per site, intact bonds
+  // f(offset, b_ij = ω β ΔV, g, h) for every intact bond (sites g, h = g + shift), in storage order
+  template <class F>
+  void for_each_intact_bond(const PdModel& model, F&& f) const;
   double kappa_ = 0, mu_ = 0, gamma_ = 0;
   std::vector<double> omega_;                // per offset: ω (1 + γ cos 4φ)
   std::vector<double> m_bulk_;               // per site, reference (surface_correction = false: bulk value)
