@@ -11,6 +11,36 @@
 #include "fsi/structure/coupled.hpp"
 #include "fsi/structure/structure_run.hpp"
 
+namespace {
+// The standalone run built (a --check builds it too, into `run_dir`, a scratch folder it removes on
+// a refusal); a refused time step or a bad load/boundary region names its table's line.
+std::unique_ptr<fsi::structure::StructureRun> make_standalone_run(const fsi::scene::Table& root, fsi::structure::RunConfig cfg,
+                                                                  const std::string& run_dir, const std::string& name,
+                                                                  bool check) {
+  try {
+    return std::make_unique<fsi::structure::StructureRun>(std::move(cfg), run_dir, name);
+  } catch (const fsi::structure::TimeStepRefused& e) {
+    if (check) std::filesystem::remove_all(run_dir);
+    const auto s = root.sub("structure");
+    const auto time = s.sub_opt("time");
+    if (time && time->has("dt_s")) time->fail("dt_s", e.what());
+    throw;
+  } catch (const std::invalid_argument& e) {
+    if (check) std::filesystem::remove_all(run_dir);
+    // "structure.load[i]: ..." / "structure.boundary[i]: ...": name that table's line
+    const std::string msg = e.what();
+    for (const char* kind : {"load", "boundary"}) {
+      const std::string prefix = std::string("structure.") + kind + "[";
+      if (msg.rfind(prefix, 0) != 0) continue;
+      const auto tables = root.sub("structure").tables(kind);
+      const std::size_t i = std::stoul(msg.substr(prefix.size()));
+      if (i < tables.size()) tables[i].fail("min_m", msg.substr(msg.find(':') + 2));
+    }
+    throw;
+  }
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   const auto args = fsi::io::parse_process_args(argc, argv, "fsi-structure: bond-based peridynamics participant",
                                                 {.out_dir = "out", .name = "structure"},
@@ -49,27 +79,7 @@ int main(int argc, char** argv) {
     // --check builds the model too (into a scratch directory), so that a time step beyond the
     // stability bound is refused before anything runs; its scene line is named
     const std::string run_dir = check ? (std::filesystem::temp_directory_path() / ("fsi-structure-check-" + std::to_string(::getpid()))).string() : out_dir;
-    try {
-      run = std::make_unique<fsi::structure::StructureRun>(std::move(cfg), run_dir, name);
-    } catch (const fsi::structure::TimeStepRefused& e) {
-      if (check) std::filesystem::remove_all(run_dir);
-      const auto s = root.sub("structure");
-      const auto time = s.sub_opt("time");
-      if (time && time->has("dt_s")) time->fail("dt_s", e.what());
-      throw;
-    } catch (const std::invalid_argument& e) {
-      if (check) std::filesystem::remove_all(run_dir);
-      // "structure.load[i]: ..." / "structure.boundary[i]: ...": name that table's line
-      const std::string msg = e.what();
-      for (const char* kind : {"load", "boundary"}) {
-        const std::string prefix = std::string("structure.") + kind + "[";
-        if (msg.rfind(prefix, 0) != 0) continue;
-        const auto tables = root.sub("structure").tables(kind);
-        const std::size_t i = std::stoul(msg.substr(prefix.size()));
-        if (i < tables.size()) tables[i].fail("min_m", msg.substr(msg.find(':') + 2));
-      }
-      throw;
-    }
+    run = make_standalone_run(root, std::move(cfg), run_dir, name, check);
     if (check) {
       run.reset();
       std::filesystem::remove_all(run_dir);

@@ -12,7 +12,28 @@
 
 namespace {
 constexpr int exit_runtime = 1, exit_bad_scene = 2, exit_numerical = 3, exit_coupling = 4;
+
+// A coupled beam whose elements are shorter than the fluid's cells is warned about: on Turek-Hron
+// FSI1 (D/h 10) 70 elements (element = h/2) grew an odd-even tip rotation from t = 4 s (Newmark
+// and generalised-alpha alike) while 20 elements (1.75 h) ran stably to 5 s (docs/benchmarks.md).
+// The IBM cannot resolve a section rotation over less than a cell, so nothing damps that mode.
+// Necessary, not sufficient: FSI3 (D/h 10) still grows the mode with 20 elements (1.75 h).
+// A warning, not a refusal: the document's coarse flap runs stably with elements of h/2
+// (flap_coarse_test_beam, 200 windows, the restart and solver-swap tests).
+void warn_elements_shorter_than_cells(const fsi::scene::Table& fluid, const fsi::beam_app::BeamScene& sc,
+                                      const std::string& scene_path) {
+  const auto d = fluid.sub("domain");
+  const double L0 = fluid.has("reference") ? fluid.sub("reference").number("length_m") : 1.0;
+  const double h_m = L0 * std::max(d.number("lx") / double(d.integer("nx")), d.number("ly") / double(d.integer("ny")));
+  const double le_m = sc.geometry.length_m / double(sc.elements);
+  if (le_m < h_m)
+    std::fprintf(stderr,
+                 "fsi-beam: warning: %s: the beam's %d elements are %.3g m long, shorter than the fluid's cells "
+                 "(h = %.3g m); on Turek-Hron FSI1 such a beam grew an odd-even tip rotation (docs/benchmarks.md): "
+                 "set [structure] elements <= %d (length / h) if the tip rotation alternates window by window\n",
+                 scene_path.c_str(), sc.elements, le_m, h_m, int(std::floor(sc.geometry.length_m / h_m)));
 }
+}  // namespace
 
 int main(int argc, char** argv) {
   const auto args = fsi::io::parse_process_args(argc, argv, "fsi-beam: 2D co-rotational beam structure participant",
@@ -33,26 +54,7 @@ int main(int argc, char** argv) {
       throw fsi::scene::SceneError(scene_path + ": the scene has a [coupling] table; run it with ./fsi run (the "
                                    "launcher passes --endpoint) or remove [coupling] for a standalone run");
     sc = fsi::beam_app::read_beam_scene(root.sub("structure"), coupled);
-    if (coupled && root.has("fluid")) {
-      // A coupled beam whose elements are shorter than the fluid's cells is warned about: on Turek-Hron
-      // FSI1 (D/h 10) 70 elements (element = h/2) grew an odd-even tip rotation from t = 4 s (Newmark
-      // and generalised-alpha alike) while 20 elements (1.75 h) ran stably to 5 s (docs/benchmarks.md).
-      // The IBM cannot resolve a section rotation over less than a cell, so nothing damps that mode.
-      // Necessary, not sufficient: FSI3 (D/h 10) still grows the mode with 20 elements (1.75 h).
-      const auto fluid = root.sub("fluid");
-      const auto d = fluid.sub("domain");
-      const double L0 = fluid.has("reference") ? fluid.sub("reference").number("length_m") : 1.0;
-      const double h_m = L0 * std::max(d.number("lx") / double(d.integer("nx")), d.number("ly") / double(d.integer("ny")));
-      const double le_m = sc.geometry.length_m / double(sc.elements);
-      // A warning, not a refusal: the document's coarse flap runs stably with elements of h/2
-      // (flap_coarse_test_beam, 200 windows, the restart and solver-swap tests).
-      if (le_m < h_m)
-        std::fprintf(stderr,
-                     "fsi-beam: warning: %s: the beam's %d elements are %.3g m long, shorter than the fluid's cells "
-                     "(h = %.3g m); on Turek-Hron FSI1 such a beam grew an odd-even tip rotation (docs/benchmarks.md): "
-                     "set [structure] elements <= %d (length / h) if the tip rotation alternates window by window\n",
-                     scene_path.c_str(), sc.elements, le_m, h_m, int(std::floor(sc.geometry.length_m / h_m)));
-    }
+    if (coupled && root.has("fluid")) warn_elements_shorter_than_cells(root.sub("fluid"), sc, scene_path);
     if (restart >= 0 && !coupled)
       throw fsi::scene::SceneError(scene_path + ": --restart resumes a coupled run; this scene has no [coupling]");
     (void)fsi::beam_app::make_run(sc);  // the model's own checks (geometry, material)
