@@ -62,16 +62,22 @@ CASES = {
     "fsi2_beam": dict(scene=TH / "fsi2_beam.toml", coupled=True, window=1e-3, end=(15.0, 3.0)),
     "fsi3": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
     "fsi3_beam": dict(scene=TH / "fsi3_beam.toml", coupled=True, window=5e-4, end=(8.0, 3.0)),
-    # the shipped scenes retract the flag's markers r_d = 0.3 h into the structure (Breugem 2012), as
-    # the fixed bodies'; these variants run without (r_d = 0), the comparison that chose it
+    # Variants that chose the shipped setting (docs/benchmarks.md): the flag without retraction
+    # (r_d = 0) and the coupling without the velocity test (displacements only, no extrapolation).
     "fsi2_rd0": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0), base="fsi2",
-                     label="FSI2 (PD, LPS, flag r_d 0: not shipped)", set={("fluid.coupling", "retraction"): "0.0"}),
+                     label="FSI2 (PD, LPS, flag r_d 0, displacement test only: not shipped)",
+                     set={("fluid.coupling", "retraction"): "0.0", ("coupling", "velocity_tolerance_m_s"): "0.0",
+                          ("coupling", "extrapolation"): '"none"'}),
     "fsi3_rd0": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
-                     label="FSI3 (PD, LPS, flag r_d 0: not shipped)", set={("fluid.coupling", "retraction"): "0.0"}),
-    # the coupling also converged on the interface velocities (docs/fsi.md §7.4: the demo's load noise)
-    "fsi3_vt": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
-                    label="FSI3 (PD, LPS, velocity_tolerance_m_s 2e-5, linear extrapolation: not shipped)",
-                    set={("coupling", "velocity_tolerance_m_s"): "2.0e-5", ("coupling", "extrapolation"): '"linear"'}),
+                     label="FSI3 (PD, LPS, flag r_d 0, displacement test only: not shipped)",
+                     set={("fluid.coupling", "retraction"): "0.0", ("coupling", "velocity_tolerance_m_s"): "0.0",
+                          ("coupling", "extrapolation"): '"none"'}),
+    "fsi2_novt": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0), base="fsi2",
+                      label="FSI2 (PD, LPS, displacement test only: not shipped)",
+                      set={("coupling", "velocity_tolerance_m_s"): "0.0", ("coupling", "extrapolation"): '"none"'}),
+    "fsi3_novt": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
+                      label="FSI3 (PD, LPS, displacement test only: not shipped)",
+                      set={("coupling", "velocity_tolerance_m_s"): "0.0", ("coupling", "extrapolation"): '"none"'}),
     "csm1": dict(scene=TH / "csm1.toml", structure_only=True),
     "csm2": dict(scene=TH / "csm2.toml", structure_only=True),
     "csm3": dict(scene=TH / "csm3.toml", structure_only=True, full_only=True),
@@ -119,6 +125,14 @@ def ibm_setting(text):
         m = re.search(r"^retraction\s*=\s*([0-9.e-]+)", text[text.index("[fluid.coupling]"):], re.M)
         if m and text.index("[fluid.coupling]") < text.index(m.group(0)) < text.index("[[fluid.body]]"):
             s += f", flag r_d {float(m.group(1)):g}"
+    if "[coupling]" in text:
+        seg = text[text.index("[coupling]\n"):]
+        seg = seg[:seg.find("\n[", 1)]
+        m = re.search(r"^velocity_tolerance_m_s\s*=\s*([0-9.e+-]+)", seg, re.M)
+        if m and float(m.group(1)) > 0:
+            s += f", |Δv|rms < {float(m.group(1)):g} m/s"
+        if re.search(r'^extrapolation\s*=\s*"linear"', seg, re.M):
+            s += ", linear first iterate"
     return s
 
 
@@ -381,7 +395,7 @@ def run_cells(r):
 def table_mode(db, quick, lines):
     lines.append("| case | quantity | published | project | error | grid | cells | wall time | iterations/window | observed order |")
     lines.append("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_rd0", "fsi2_beam", "fsi3", "fsi3_rd0", "fsi3_vt", "fsi3_beam"]:
+    for case in ["cfd1", "cfd2", "cfd3", "fsi1", "fsi1_beam", "fsi2", "fsi2_novt", "fsi2_rd0", "fsi2_beam", "fsi3", "fsi3_novt", "fsi3_rd0", "fsi3_beam"]:
         rows = level_rows(db, case, quick)
         base = CASES[case].get("base", case.replace("_beam", ""))
         label = CASES[case].get("label", base.upper() + (" (beam)" if "_beam" in case else " (PD, LPS)" if base.startswith("fsi") else ""))
