@@ -55,7 +55,7 @@ OPENFOAM_2D1 = [("simpleFoam, body-fitted O-grid", 1.4e3, -0.21, 0.50), ("simple
 CASES = {
     "cfd1": dict(scene=TH / "cfd1.toml", coupled=False, end=(10.0, 10.0)),
     "cfd2": dict(scene=TH / "cfd2.toml", coupled=False, end=(8.0, 6.0)),
-    "cfd3": dict(scene=TH / "cfd3.toml", coupled=False, end=(20.0, 6.0)),  # sheds from t ≈ … s at D/h 20
+    "cfd3": dict(scene=TH / "cfd3.toml", coupled=False, end=(12.0, 6.0)),  # D/h 40 periodic from t ≈ 10 s; D/h 20 steady
     "fsi1": dict(scene=TH / "fsi1.toml", coupled=True, window=2e-3, end=(10.0, 6.0)),
     "fsi1_beam": dict(scene=TH / "fsi1_beam.toml", coupled=True, window=2e-3, end=(10.0, 6.0)),
     "fsi2": dict(scene=TH / "fsi2.toml", coupled=True, window=1e-3, end=(15.0, 3.0)),
