@@ -1,10 +1,8 @@
 // The command line every fsi process takes (docs/conventions.md):
 //   --scene F.toml (required)  --out DIR  --endpoint E  --name NAME  --check  --restart WINDOW
-// Header-only: the executables link CLI11 themselves.
+// Compiled once in protocol/cli/cli.cpp (link fsi::cli): CLI11 is header-only and costs several
+// CPU-seconds in every unit that includes it (docs/flap-study.md §6e).
 #pragma once
-#include <CLI/CLI.hpp>
-
-#include <cstdlib>
 #include <string>
 
 namespace fsi::io {
@@ -22,27 +20,9 @@ struct ProcessHelp {
   std::string check = "validate the scene and exit";
 };
 
-inline void add_process_options(CLI::App& app, ProcessArgs& a, const ProcessHelp& help = {}) {
-  app.add_option("--scene", a.scene_path, "scene file (TOML)")->required();
-  app.add_option("--out", a.out_dir, "output directory");
-  app.add_option("--endpoint", a.endpoint, help.endpoint);
-  app.add_option("--name", a.name, help.name);
-  app.add_flag("--check", a.check, help.check);
-  app.add_option("--restart", a.restart, "resume at this window from DIR/checkpoints (fsi-launch --restart picks it)");
-}
-
 // The process's command line parsed (`defaults`: its own --out and --name); --help, or an option
 // CLI11 refuses, ends the process here as CLI11_PARSE would (exit 0, or CLI11's code).
-inline ProcessArgs parse_process_args(int argc, char** argv, const std::string& description, ProcessArgs defaults,
-                                      const ProcessHelp& help = {}) {
-  CLI::App app{description};
-  add_process_options(app, defaults, help);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    std::exit(app.exit(e));
-  }
-  return defaults;
-}
+ProcessArgs parse_process_args(int argc, char** argv, const std::string& description, ProcessArgs defaults,
+                               const ProcessHelp& help = {});
 
 }  // namespace fsi::io

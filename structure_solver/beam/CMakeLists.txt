@@ -12,4 +12,4 @@ add_library(fsi::beam_app ALIAS fsi_beam_app)
 
 add_subdirectory(adapter)  # the coupled beam participant (docs/beam.md)
 add_executable(fsi-beam app/main.cpp)
-target_link_libraries(fsi-beam PRIVATE fsi::beam_adapter fsi_beam_app CLI11::CLI11)
+target_link_libraries(fsi-beam PRIVATE fsi::beam_adapter fsi_beam_app fsi::cli)
