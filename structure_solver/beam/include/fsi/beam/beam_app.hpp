@@ -20,6 +20,11 @@ struct Watch {
   beam::Vec2 point_m = beam::Vec2::Zero();
 };
 
+// The coupled beam's default spectral radius at ωΔt → ∞ (generalised-α, Chung & Hulbert 1993):
+// asymptotic annihilation. Second order still; at the flag's modes (ωΔt ≈ 0.003 on FSI3) its
+// numerical damping is negligible (docs/beam.md "Stability at ρ_s/ρ_f = 1").
+inline constexpr double kCoupledRhoInf = 0.0;
+
 // `[structure.coupling]`, the keys of the peridynamics participant's table (docs/fsi.md §2) that a
 // beam can honour; the stabilisations it does not implement are refused unless zero.
 struct CouplingOptions {
