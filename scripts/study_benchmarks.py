@@ -130,7 +130,7 @@ def ibm_setting(text):
         seg = seg[:seg.find("\n[", 1)]
         m = re.search(r"^velocity_tolerance_m_s\s*=\s*([0-9.e+-]+)", seg, re.M)
         if m and float(m.group(1)) > 0:
-            s += f", |Δv|rms < {float(m.group(1)):g} m/s"
+            s += f", rms Δv < {float(m.group(1)):g} m/s"
         if re.search(r'^extrapolation\s*=\s*"linear"', seg, re.M):
             s += ", linear first iterate"
     return s
