@@ -34,10 +34,10 @@ plane_strain = false
 tip_force_N = [0.0, -0.1]
 )";
 
-std::string scene_error(const std::string& text) {
+std::string scene_error(const std::string& text, bool coupled = false) {
   try {
     const auto s = fsi::scene::Scene::parse(text, "t.toml");
-    fsi::beam_app::read_beam_scene(s.root().sub("structure"), false);
+    fsi::beam_app::read_beam_scene(s.root().sub("structure"), coupled);
   } catch (const fsi::scene::SceneError& e) {
     return e.what();
   }
@@ -70,15 +70,7 @@ TEST(BeamScene, ReadsTheSectionAndRefusesTypos) {
 TEST(BeamScene, CoupledDynamicSceneAcceptsEndTimeAndRefusesTyposInTime) {
   std::string dynamic = kBase;
   dynamic.replace(dynamic.find("analysis = \"static\""), 19, "analysis = \"dynamic\"");
-  auto read = [](const std::string& text) -> std::string {
-    try {
-      const auto s = fsi::scene::Scene::parse(text, "t.toml");
-      fsi::beam_app::read_beam_scene(s.root().sub("structure"), true);
-    } catch (const fsi::scene::SceneError& e) {
-      return e.what();
-    }
-    return "";
-  };
+  auto read = [](const std::string& text) { return scene_error(text, true); };
   EXPECT_EQ(read(dynamic + "[structure.time]\ndt_s = 1.0e-4\nend_time_s = 1.0\n"), "");
   EXPECT_EQ(read(dynamic + "[structure.time]\ndt_s = 1.0e-4\n"), "");
   const std::string typo = read(dynamic + "[structure.time]\ndt_s = 1.0e-4\nend_tme_s = 1.0\n");
