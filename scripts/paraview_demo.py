@@ -66,21 +66,17 @@ def main():
         if name.endswith(".pvd") and name not in ("fluid.pvd", "fluid_markers.pvd"):
             structure_pvd = os.path.join(out, name)
             break
+    def show_points(name, path, colour, size):  # a series drawn as plain coloured points
+        d = Show(PVDReader(registrationName=name, FileName=path), view)
+        d.ColorArrayName = [None, ""]
+        d.AmbientColor = d.DiffuseColor = colour
+        d.Representation = "Points"
+        d.PointSize = size
     if structure_pvd:
-        st = PVDReader(registrationName="structure", FileName=structure_pvd)
-        sd = Show(st, view)
-        sd.ColorArrayName = [None, ""]
-        sd.AmbientColor = sd.DiffuseColor = [0.15, 0.15, 0.15]
-        sd.Representation = "Points"
-        sd.PointSize = 2.0
+        show_points("structure", structure_pvd, [0.15, 0.15, 0.15], 2.0)
     markers_pvd = os.path.join(out, "fluid_markers.pvd")
     if os.path.exists(markers_pvd):
-        mk = PVDReader(registrationName="markers", FileName=markers_pvd)
-        md = Show(mk, view)
-        md.ColorArrayName = [None, ""]
-        md.AmbientColor = md.DiffuseColor = [1.0, 0.6, 0.0]
-        md.Representation = "Points"
-        md.PointSize = 4.0
+        show_points("markers", markers_pvd, [1.0, 0.6, 0.0], 4.0)
     scene = GetAnimationScene()
     scene.UpdateAnimationUsingDataTimeSteps()
     scene.AnimationTime = scene.EndTime  # the last frame: the flap at its deflection
