@@ -373,13 +373,13 @@ void ImmersedBoundary::write_output(const std::string& out_dir, int frame, const
   std::vector<double> xy, vel, force, id;
   std::vector<int> pairs;
   int gi = 0;
+  // SI (OutputUnits): positions in m, velocities in m/s, F_l ΔV_l on the fluid (last substep) in N/m
+  const double L = units_.length_m, U = units_.velocity_m_s, F = units_.force_N_m();
   for (const MarkerGroup* g : groups_) {
     const MarkerSet& m = g->m;
     const int base = int(xy.size() / 2);
     for (int pr : m.line_pairs()) pairs.push_back(base + pr);
     for (std::size_t l = 0; l < m.size(); ++l) {
-      // SI (OutputUnits): positions in m, velocities in m/s, F_l ΔV_l on the fluid (last substep) in N/m
-      const double L = units_.length_m, U = units_.velocity_m_s, F = units_.force_N_m();
       xy.insert(xy.end(), {L * m.x[l], L * m.y[l]});
       vel.insert(vel.end(), {U * m.u[l], U * m.v[l]});
       force.insert(force.end(), {F * m.fx[l] * m.dv[l], F * m.fy[l] * m.dv[l]});
