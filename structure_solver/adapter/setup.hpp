@@ -51,7 +51,7 @@ inline double structure_dt(const RunConfig& cfg, double stable_s, const std::str
   unsigned n = 0;
   const double dt_s = coupled_time_step(cfg, stable_s, n);
   if (n > 0 && cfg.coupling_substeps > 0 && dt_s > stable_s && !cfg.force_dt)
-    throw TimeStepRefused("[coupling] substeps = " + std::to_string(n) + " gives the structure dt_s = window " + fmt(cfg.coupling_window_s) +
+    throw TimeStepRefused((cfg.substeps_where.empty() ? "" : cfg.substeps_where + ": ") + "coupling.substeps = " + std::to_string(n) + " gives the structure dt_s = window " + fmt(cfg.coupling_window_s) +
                           " s / " + std::to_string(n) + " = " + fmt(dt_s) + " s, beyond its stable time step " + fmt(stable_s) + " s" +
                           (limit.empty() ? "" : " (" + limit + ")") + ": raise substeps to at least " +
                           std::to_string(unsigned(std::ceil(cfg.coupling_window_s / stable_s))) + " or omit it (derived)");

@@ -243,8 +243,10 @@ RunConfig read_run_config(const Table& s, const std::filesystem::path& scene_dir
 
 void read_coupling_window(const Table& root, RunConfig& cfg) {
   cfg.coupling_window_s = 0, cfg.coupling_substeps = 0;
-  if (auto c = root.sub_opt("coupling"); c && c->has("substeps"))
+  if (auto c = root.sub_opt("coupling"); c && c->has("substeps")) {
     cfg.coupling_substeps = unsigned(c->integer("substeps", Range::at_least(1)));
+    cfg.substeps_where = c->location("substeps");
+  }
   const auto fluid = root.sub_opt("fluid");
   if (!fluid) return;
   const auto time = fluid->sub_opt("time"), ref = fluid->sub_opt("reference");

@@ -17,6 +17,8 @@ struct BadScene {
   const char* replace;  // replacement (or appended text)
   const char* key;      // the key the message must name
   bool needs_range;     // the message must say what is accepted
+  const char* find2 = "";     // a second replacement in the same scene ("" : none)
+  const char* replace2 = "";
 };
 
 std::ostream& operator<<(std::ostream& o, const BadScene& b) { return o << b.id; }
@@ -100,6 +102,11 @@ const BadScene cases[] = {
     {"structure_gravity_scalar", "turek_hron/csm1", "gravity_m_s2 = [0.0, -2.0]", "gravity_m_s2 = -2.0", "structure.gravity_m_s2", true},
     {"structure_gravity_three", "turek_hron/csm3", "gravity_m_s2 = [0.0, -2.0]", "gravity_m_s2 = [0.0, -2.0, 0.0]", "structure.gravity_m_s2",
      true},
+    // the PD step derived from [coupling] substeps when [structure.time] dt_s is omitted (issue 20 item 6)
+    {"coupling_substeps_unstable", "flap_re125_c1e5", "dt_s = 2.5862068965517243e-05", "dt_safety = 0.9", "coupling.substeps", true,
+     "substeps = 58 ", "substeps = 10 "},
+    {"structure_interface_unknown", "flap_re125_c1e5", "interface = \"body_surface\"", "interface = \"outline\"",
+     "structure.coupling.interface", true},
     {"beam_gravity_string", "turek_hron/csm1_beam", "gravity_m_s2 = [0.0, -2.0]", "gravity_m_s2 = \"down\"", "structure.gravity_m_s2", true},
     // syntax
     {"toml_syntax_error", "cylinder_re40", "re = 160.0", "re = = 160.0", "", false},
@@ -120,6 +127,11 @@ TEST_P(SceneValidation, RefusedBeforeAnyProcessStartsWithFileLineKeyAndRange) {
     const auto pos = text.find(b.find);
     ASSERT_NE(pos, std::string::npos) << "the base scene changed: '" << b.find << "' not in " << b.config;
     text.replace(pos, std::strlen(b.find), b.replace);
+    if (*b.find2) {
+      const auto pos2 = text.find(b.find2);
+      ASSERT_NE(pos2, std::string::npos) << "the base scene changed: '" << b.find2 << "' not in " << b.config;
+      text.replace(pos2, std::strlen(b.find2), b.replace2);
+    }
   } else {
     text += b.replace;
   }

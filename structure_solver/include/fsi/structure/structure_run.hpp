@@ -81,6 +81,7 @@ struct RunConfig {
   // given), from which coupled_time_step() derives dt_s when [structure.time] dt_s is omitted.
   double coupling_window_s = 0;
   unsigned coupling_substeps = 0;
+  std::string substeps_where;      // "file:line:col" of [coupling] substeps (for the refusal)
   double end_time_s = 0;
   long max_steps = 0;              // 0: from end_time
   int frames = 10;                 // .vtp frames over the run (0: none)
