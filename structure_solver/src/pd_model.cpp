@@ -163,6 +163,11 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   const int nthreads = cfg_.threads > 0 ? cfg_.threads : (bonds_initial_ < 200000 ? 1 : omp_get_max_threads());
   thread_fx_.assign(std::max(0, nthreads - 1), std::vector<double>(ns_, 0.0));
   thread_fy_ = thread_fx_;
+  if (!cfg_.fracture) {
+    jside_x_.assign(nthreads, std::vector<double>(ns_, 0.0));
+    jside_y_ = jside_x_;
+  }
+  refresh_bond_weights();
   // ADR fictitious density λ ≥ ¼ Δt² Σ_j |K_ij| with Δt = 1 (Kilic & Madenci 2010, eq. 21). The
   // Gershgorin row sum of the linearised PMB stiffness is below 2 Σ_j c β ΔV_j/|ξ| (both the
   // diagonal and the off-diagonal blocks), so λ = ½ max_i Σ_j c β G ΔV_j/|ξ| suffices.
@@ -207,7 +212,9 @@ std::size_t PdModel::bytes_held() const {
     b += v->capacity() * sizeof(double);
   for (const auto& m : intact_) b += m.capacity();
   for (const auto& m : corr_) b += m.capacity() * sizeof(float);
+  for (const auto& m : weight_) b += m.capacity() * sizeof(float);
   for (const auto& t : thread_fx_) b += 2 * t.capacity() * sizeof(double);
+  for (const auto& t : jside_x_) b += 2 * t.capacity() * sizeof(double);
   b += (site_of_.capacity() + node_of_.capacity() + bonds0_.capacity()) * sizeof(int);
   b += lat_.present.capacity();
   return b;
@@ -363,6 +370,17 @@ void PdModel::set_velocity(const std::function<void(double, double, double&, dou
   accel_valid_ = false;
 }
 
+// The non-fracture kernel's per-bond weight w = μ G (μ ∈ {0, 1} intact, G the surface correction
+// or 1), one float per (offset, site); redone whenever intact_ or corr_ change outside the kernel.
+// A fracture model breaks bonds inside the kernel and reads μ and G itself (no weights).
+void PdModel::refresh_bond_weights() {
+  if (cfg_.fracture || lps_) { weight_.clear(); return; }
+  weight_.assign(off_.size(), std::vector<float>(ns_, 0.0f));
+  for (std::size_t k = 0; k < off_.size(); ++k)
+    for (int g = 0; g < ns_; ++g)
+      weight_[k][g] = intact_[k][g] ? (corr_.empty() ? 1.0f : corr_[k][g]) : 0.0f;
+}
+
 // ---- forces ---------------------------------------------------------------------------------
 // PMB bond force density on site i from bond (i, j = i + shift), seed eq. 2.7–2.10:
 //   f_i += c β ΔV s (ξ+η)/|ξ+η| = (A − B/|ξ+η|)(ξ+η),  A = cβΔV/|ξ|, B = cβΔV,
@@ -372,7 +390,7 @@ void PdModel::force_kernel() {
   if (lps_) { blowup_flags_ += lps_->forces(*this); return; }  // the state-based model (pd_lps.cpp)
   const bool corr = !corr_.empty();
   if (cfg_.fracture) { if (corr) force_kernel_impl<true, true>(); else force_kernel_impl<true, false>(); }
-  else { if (corr) force_kernel_impl<false, true>(); else force_kernel_impl<false, false>(); }
+  else force_kernel_impl<false, false>();  // G folded into weight_
 }
 
 template <bool Fracture, bool Corrected>
@@ -386,8 +404,10 @@ void PdModel::force_kernel_impl() {
     long flags = 0;
     double* fx = tid == 0 ? fx_.data() : thread_fx_[tid - 1].data();
     double* fy = tid == 0 ? fy_.data() : thread_fy_[tid - 1].data();
-    std::fill(fx, fx + ns_, 0.0);
-    std::fill(fy, fy + ns_, 0.0);
+    double* jx = Fracture ? nullptr : jside_x_[tid].data();
+    double* jy = Fracture ? nullptr : jside_y_[tid].data();
+    for (double* v : {fx, fy, jx, jy})
+      if (v) std::fill(v, v + ns_, 0.0);
     // Each offset's bonds are swept over the whole flattened lattice (not row by row), so a thin
     // body (the flap: 20 nodes across) still gets long vector loops. Pairs that wrap around a row
     // end, or touch an absent site, have intact_ = 0 and contribute nothing.
@@ -395,6 +415,7 @@ void PdModel::force_kernel_impl() {
       const Offset o = off_[k];
       std::uint8_t* m = intact_[k].data();
       const float* G = Corrected ? corr_[k].data() : nullptr;
+      const float* W = Fracture ? nullptr : weight_[k].data();
       const long g_lo = std::max(0L, -o.shift), g_hi = std::min(long(ns_), long(ns_) - o.shift);
       const long span = std::max(0L, g_hi - g_lo);
       const long a0 = g_lo + span * tid / nt, a1 = g_lo + span * (tid + 1) / nt;
@@ -402,43 +423,68 @@ void PdModel::force_kernel_impl() {
       const double* uyj = uy + o.shift;
       double* fxj = fx + o.shift;
       double* fyj = fy + o.shift;
-      // Pass 1 (vectorised): bond forces, accumulated on i; pass 2 subtracts them on j.
-      double tx[4096], ty[4096];
-      for (long s0 = a0; s0 < a1; s0 += 4096) {
-        const long s1 = std::min(a1, s0 + 4096);
+      double* jxj = jx + o.shift;
+      double* jyj = jy + o.shift;
+      constexpr long chunk = 4096;
+      for (long s0 = a0; s0 < a1; s0 += chunk) {
+        const long s1 = std::min(a1, s0 + chunk);
         double r2_max = 0, r2_min = o.length * o.length;  // over the intact bonds of this chunk
+        if constexpr (!Fracture) {
+          // One pass: f_i += f (ξ+η) into fx, f_j −= f (ξ+η) into the j-side arrays jx (added to fx
+          // after the sweep, so that no load reads a value stored a few iterations before, which a
+          // short shift would stall on). The bond's weight w = μ G is one float per bond, so the
+          // loop has no byte-wide mask to vectorise (which tripled its width and spilled).
 #pragma omp simd reduction(max : r2_max) reduction(min : r2_min)
-        for (long g = s0; g < s1; ++g) {
-          const double ex = o.xi_x + uxj[g] - ux[g];  // ξ + η
-          const double ey = o.xi_y + uyj[g] - uy[g];
-          const double r2 = ex * ex + ey * ey;
-          double mu_b;
-          if constexpr (Fracture) {
+          for (long g = s0; g < s1; ++g) {
+            const double ex = o.xi_x + uxj[g] - ux[g];  // ξ + η
+            const double ey = o.xi_y + uyj[g] - uy[g];
+            const double r2 = ex * ex + ey * ey;
+            const double w = W[g];
+            // blow-up check (set_stretch_limit): extreme bond lengths of the intact bonds
+            const double q = w != 0 ? r2 : o.length * o.length;
+            r2_max = std::max(r2_max, q);
+            r2_min = std::min(r2_min, q);
+            // r2 > 0 for every pair, masked ones included (|ξ_o + η| = 0 would need η = −ξ_o exactly).
+            const double f = w * (o.coef_A - o.coef_B / std::sqrt(r2));
+            fx[g] += f * ex;
+            fy[g] += f * ey;
+            jxj[g] -= f * ex;
+            jyj[g] -= f * ey;
+          }
+        } else {
+          // Pass 1 (vectorised): bond forces, accumulated on i; pass 2 subtracts them on j.
+          double tx[chunk], ty[chunk];
+#pragma omp simd reduction(max : r2_max) reduction(min : r2_min)
+          for (long g = s0; g < s1; ++g) {
+            const double ex = o.xi_x + uxj[g] - ux[g];  // ξ + η
+            const double ey = o.xi_y + uyj[g] - uy[g];
+            const double r2 = ex * ex + ey * ey;
+            // μ drops to 0 for good once the bond is stretched beyond s0
             const std::uint8_t keep = m[g] & std::uint8_t(r2 <= o.crit_r2);
             m[g] = keep;
-            mu_b = keep;
-          } else {
-            mu_b = m[g];
+            double mu_b = keep;
+            const double q = mu_b != 0 ? r2 : o.length * o.length;
+            r2_max = std::max(r2_max, q);
+            r2_min = std::min(r2_min, q);
+            if constexpr (Corrected) mu_b *= double(G[g]);
+            const double f = mu_b * (o.coef_A - o.coef_B / std::sqrt(r2));
+            tx[g - s0] = f * ex;
+            ty[g - s0] = f * ey;
+            fx[g] += f * ex;
+            fy[g] += f * ey;
           }
-          // blow-up check (set_stretch_limit): extreme bond lengths of the intact bonds
-          const double q = mu_b != 0 ? r2 : o.length * o.length;
-          r2_max = std::max(r2_max, q);
-          r2_min = std::min(r2_min, q);
-          if constexpr (Corrected) mu_b *= double(G[g]);
-          // r2 > 0 for every pair, masked ones included (|ξ_o + η| = 0 would need η = −ξ_o exactly).
-          const double f = mu_b * (o.coef_A - o.coef_B / std::sqrt(r2));
-          tx[g - s0] = f * ex;
-          ty[g - s0] = f * ey;
-          fx[g] += f * ex;
-          fy[g] += f * ey;
-        }
 #pragma omp simd
-        for (long g = s0; g < s1; ++g) {
-          fxj[g] -= tx[g - s0];
-          fyj[g] -= ty[g - s0];
+          for (long g = s0; g < s1; ++g) {
+            fxj[g] -= tx[g - s0];
+            fyj[g] -= ty[g - s0];
+          }
         }
         flags += long(!(r2_max <= o.over_r2) | (r2_min < o.under_r2));  // |s| > s_max (NaN: see the integrators' probe)
       }
+    }
+    if constexpr (!Fracture) {
+#pragma omp simd
+      for (int g = 0; g < ns_; ++g) { fx[g] += jx[g]; fy[g] += jy[g]; }
     }
     return flags;
   };
@@ -734,6 +780,7 @@ void PdModel::restore_state(const PdState& s) {
   ux_ = s.ux; uy_ = s.uy; vx_ = s.vx; vy_ = s.vy; ax_ = s.ax; ay_ = s.ay;
   ru_x_ = s.rhs_prev_u_x; ru_y_ = s.rhs_prev_u_y; rv_x_ = s.rhs_prev_v_x; rv_y_ = s.rhs_prev_v_y;
   intact_ = s.intact;
+  refresh_bond_weights();
   accel_valid_ = s.accel_valid;
 }
 
@@ -787,7 +834,7 @@ long long PdModel::break_bonds(const std::function<bool(int, int)>& cut) {
         if (intact_[k][g] && cut(node_of_[g], node_of_[h])) { intact_[k][g] = 0; ++broken; }
       }
   }
-  if (broken > 0) { accel_valid_ = false; adr_started_ = false; }
+  if (broken > 0) { refresh_bond_weights(); accel_valid_ = false; adr_started_ = false; }
   return broken;
 }
 
@@ -801,6 +848,7 @@ void PdModel::rebuild_surface_correction() {
   }
   if (!cfg_.surface_correction) return;
   build_surface_correction();
+  refresh_bond_weights();
   std::vector<double> row(ns_, 0.0);  // as in the constructor: Silling–Askari row sums, ADR λ
   for (std::size_t k = 0; k < off_.size(); ++k)
     for (int g = 0; g < ns_; ++g)

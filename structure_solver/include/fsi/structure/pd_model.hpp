@@ -205,6 +205,7 @@ class PdModel {
   template <bool Fracture, bool Corrected> void force_kernel_impl();
   void force_kernel();
   void build_surface_correction();
+  void refresh_bond_weights();
   void build_surface_correction_tensor();   // pd_surface_tensor.cpp
   void compute_accel();                 // a = (f_int + b − c_d v)/ρ, constrained rows per BCs
   void apply_constraints(double t);
@@ -222,6 +223,7 @@ class PdModel {
   std::vector<Offset> off_;
   std::vector<std::vector<std::uint8_t>> intact_;  // [offset][site]
   std::vector<std::vector<float>> corr_;           // [offset][site] surface correction, empty if off
+  std::vector<std::vector<float>> weight_;         // [offset][site] μ G for the non-fracture kernel
   double max_row_stiffness_ = 0;                  // max over sites of Σ_j G c β ΔV_j/|ξ|
   std::vector<int> bonds0_;           // initial bonds per site (both directions)
   long long bonds_initial_ = 0;
@@ -238,6 +240,7 @@ class PdModel {
   std::vector<std::uint8_t> adr_fixed_x_, adr_fixed_y_;
   double lambda_ = 0;                 // fictitious density (Kilic & Madenci 2010, eq. 21)
   std::vector<std::vector<double>> thread_fx_, thread_fy_;
+  std::vector<std::vector<double>> jside_x_, jside_y_;  // per thread: the kernel's j-side sums
   double c_ = 0, delta_ = 0, dV_ = 0, s0_ = 0;
   double time_ = 0;
   long steps_ = 0;
