@@ -396,6 +396,7 @@ void PdModel::force_kernel() {
 template <bool Fracture, bool Corrected>
 void PdModel::force_kernel_impl() {
   // (storage: site g = iy·nx + ix; an offset (a, b) pairs g with g + a + b·nx)
+  constexpr long tile = 512;  // sites per tile of the sweep (256–4096 measured: 512 best, docs/structure.md)
   const int nthreads = int(thread_fx_.size()) + 1;
   const double* ux = ux_.data();
   const double* uy = uy_.data();
@@ -408,27 +409,30 @@ void PdModel::force_kernel_impl() {
     double* jy = Fracture ? nullptr : jside_y_[tid].data();
     for (double* v : {fx, fy, jx, jy})
       if (v) std::fill(v, v + ns_, 0.0);
-    // Each offset's bonds are swept over the whole flattened lattice (not row by row), so a thin
-    // body (the flap: 20 nodes across) still gets long vector loops. Pairs that wrap around a row
-    // end, or touch an absent site, have intact_ = 0 and contribute nothing.
+    // Each offset's bonds are swept over the flattened lattice (not row by row), so a thin body
+    // (the flap: 20 nodes across) still gets long vector loops. Pairs that wrap around a row end,
+    // or touch an absent site, have intact_ = 0 and contribute nothing. The sweep goes tile by tile
+    // of the i sites, every offset within a tile: the tile's u_i, f_i and the few rows of u_j, f_j
+    // that its offsets reach stay in cache across the offsets, instead of the whole lattice's
+    // streaming from the next cache level once per offset (the 40 000-site plate's arrays exceed L2).
+    const long n_tiles = (long(ns_) + tile - 1) / tile;
+    for (long t = n_tiles * tid / nt; t < n_tiles * (tid + 1) / nt; ++t)
     for (std::size_t k = 0; k < off_.size(); ++k) {
       const Offset o = off_[k];
       std::uint8_t* m = intact_[k].data();
       const float* G = Corrected ? corr_[k].data() : nullptr;
       const float* W = Fracture ? nullptr : weight_[k].data();
-      const long g_lo = std::max(0L, -o.shift), g_hi = std::min(long(ns_), long(ns_) - o.shift);
-      const long span = std::max(0L, g_hi - g_lo);
-      const long a0 = g_lo + span * tid / nt, a1 = g_lo + span * (tid + 1) / nt;
       const double* uxj = ux + o.shift;
       const double* uyj = uy + o.shift;
       double* fxj = fx + o.shift;
       double* fyj = fy + o.shift;
       double* jxj = jx + o.shift;
       double* jyj = jy + o.shift;
-      constexpr long chunk = 4096;
-      for (long s0 = a0; s0 < a1; s0 += chunk) {
-        const long s1 = std::min(a1, s0 + chunk);
-        double r2_max = 0, r2_min = o.length * o.length;  // over the intact bonds of this chunk
+      {
+        // this tile's sites g whose partner g + shift is a lattice site
+        const long s0 = std::max(t * tile, -o.shift), s1 = std::min(std::min(long(ns_), (t + 1) * tile), long(ns_) - o.shift);
+        if (s1 <= s0) continue;
+        double r2_max = 0, r2_min = o.length * o.length;  // over the intact bonds of this tile
         if constexpr (!Fracture) {
           // One pass: f_i += f (ξ+η) into fx, f_j −= f (ξ+η) into the j-side arrays jx (added to fx
           // after the sweep, so that no load reads a value stored a few iterations before, which a
@@ -453,7 +457,7 @@ void PdModel::force_kernel_impl() {
           }
         } else {
           // Pass 1 (vectorised): bond forces, accumulated on i; pass 2 subtracts them on j.
-          double tx[chunk], ty[chunk];
+          double tx[tile], ty[tile];
 #pragma omp simd reduction(max : r2_max) reduction(min : r2_min)
           for (long g = s0; g < s1; ++g) {
             const double ex = o.xi_x + uxj[g] - ux[g];  // ξ + η
