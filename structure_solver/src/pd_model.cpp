@@ -81,6 +81,10 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   if (one_d && lat_.ny != 1) throw std::invalid_argument("a 1D chain needs a single row of nodes");
   const double dx = lat_.dx_m, E = cfg_.youngs_modulus_Pa;
   ns_ = lat_.nx * lat_.ny;
+  // Site order: the lattice's longer axis is the fast index, so that an offset's sweep over the
+  // flattened lattice wraps around a row end (a masked pair) as rarely as possible (the flap: 20
+  // nodes across, 203 along). Node ids and every array the API exposes keep the x-fastest order.
+  if (lat_.nx >= lat_.ny) { sx_ = 1; sy_ = lat_.nx; } else { sx_ = lat_.ny; sy_ = 1; }
   delta_ = cfg_.horizon_factor * dx;
 
   // Micromodulus, seed eq. 2.9 and the issue: per unit thickness in 2D (so divided by t here,
@@ -104,12 +108,13 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   }
 
   // Reference positions, node ids.
-  x0_.resize(ns_); y0_.resize(ns_); node_of_.assign(ns_, -1);
+  x0_.resize(ns_); y0_.resize(ns_); node_of_.assign(ns_, -1); present_.assign(ns_, 0);
   for (int iy = 0; iy < lat_.ny; ++iy)
     for (int ix = 0; ix < lat_.nx; ++ix) {
-      const int g = iy * lat_.nx + ix;
+      const int g = site(ix, iy);
       x0_[g] = lat_.site_x(ix); y0_[g] = lat_.site_y(iy);
-      if (lat_.present[g]) { node_of_[g] = int(site_of_.size()); site_of_.push_back(g); }
+      present_[g] = lat_.present[std::size_t(iy) * lat_.nx + ix];
+      if (present_[g]) { node_of_[g] = int(site_of_.size()); site_of_.push_back(g); }
     }
 
   // Half family of lattice offsets with β > 0 (each bond once): b > 0, or b = 0 and a > 0.
@@ -121,7 +126,7 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
       const double beta = partial_volume(xi, delta_, dx);
       if (beta <= 0) continue;
       Offset o{};
-      o.a = a; o.b = b; o.shift = a + long(b) * lat_.nx;
+      o.a = a; o.b = b; o.shift = long(a) * sx_ + long(b) * sy_;
       o.xi_x = a * dx; o.xi_y = b * dx;
       o.length = xi; o.beta = beta;
       o.coef_B = c_ * beta * dV_;
@@ -137,8 +142,8 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
     const auto& o = off_[k];
     for (int iy = 0; iy + o.b < lat_.ny; ++iy)
       for (int ix = std::max(0, -o.a); ix < std::min(lat_.nx, lat_.nx - o.a); ++ix) {
-        const int g = iy * lat_.nx + ix, h = int(g + o.shift);
-        if (lat_.present[g] && lat_.present[h]) {
+        const int g = site(ix, iy), h = int(g + o.shift);
+        if (present_[g] && present_[h]) {
           intact_[k][g] = 1; ++bonds0_[g]; ++bonds0_[h]; ++bonds_initial_;
         }
       }
@@ -216,7 +221,7 @@ std::size_t PdModel::bytes_held() const {
   for (const auto& t : thread_fx_) b += 2 * t.capacity() * sizeof(double);
   for (const auto& t : jside_x_) b += 2 * t.capacity() * sizeof(double);
   b += (site_of_.capacity() + node_of_.capacity() + bonds0_.capacity()) * sizeof(int);
-  b += lat_.present.capacity();
+  b += lat_.present.capacity() + present_.capacity();
   return b;
 }
 
@@ -256,7 +261,7 @@ SurfaceNodes PdModel::surface_nodes() const {
     return ix >= 0 && iy >= 0 && ix < lat_.nx && iy < lat_.ny && lat_.present[iy * lat_.nx + ix];
   };
   for (int n = 0; n < num_nodes(); ++n) {
-    const int g = site_of_[n], ix = g % lat_.nx, iy = g / lat_.nx;
+    const int g = site_of_[n], ix = site_ix(g), iy = site_iy(g);
     double nx = 0, ny = 0;
     bool boundary = false;
     for (int b = (one_d ? 0 : -1); b <= (one_d ? 0 : 1); ++b)
@@ -273,7 +278,7 @@ SurfaceNodes PdModel::surface_nodes() const {
   // Rectangular body: walk the outline counter-clockwise from the lower-left corner.
   if (!one_d && std::all_of(lat_.present.begin(), lat_.present.end(), [](auto p) { return p != 0; })) {
     const int nx = lat_.nx, ny = lat_.ny;
-    auto id = [&](int ix, int iy) { return node_of_[iy * nx + ix]; };
+    auto id = [&](int ix, int iy) { return node_of_[site(ix, iy)]; };
     for (int ix = 0; ix < nx; ++ix) s.outline.push_back(id(ix, 0));
     for (int iy = 1; iy < ny; ++iy) s.outline.push_back(id(nx - 1, iy));
     if (ny > 1) for (int ix = nx - 2; ix >= 0; --ix) s.outline.push_back(id(ix, ny - 1));
@@ -301,11 +306,11 @@ void PdModel::constrain(std::span<const int> nodes, bool fx, bool fy, double u0x
 void PdModel::clamp(std::span<const int> nodes) { constrain(nodes, true, true, 0, 0, 0, 0, false); }
 void PdModel::clamp_antisymmetric(std::span<const int> nodes, double plane_x) {
   for (int n : nodes) {
-    const int g = site_of_.at(n), ix = g % lat_.nx, iy = g / lat_.nx;
+    const int g = site_of_.at(n), ix = site_ix(g), iy = site_iy(g);
     const double xm = 2 * plane_x - x0_[g];
     const long ixm = std::lround((xm - lat_.origin_m[0]) / lat_.dx_m - 0.5);
-    const long gm = long(iy) * lat_.nx + ixm;
-    if (ixm < 0 || ixm >= lat_.nx || ixm == ix || !lat_.present[gm] ||
+    const long gm = ixm >= 0 && ixm < lat_.nx ? site(int(ixm), iy) : -1;
+    if (ixm < 0 || ixm >= lat_.nx || ixm == ix || !present_[gm] ||
         std::abs(lat_.site_x(int(ixm)) - xm) > 1e-6 * lat_.dx_m ||
         std::find(mirror_site_.begin(), mirror_site_.end(), int(gm)) != mirror_site_.end() ||
         std::find(c_site_.begin(), c_site_.end(), int(gm)) != c_site_.end())
@@ -395,7 +400,7 @@ void PdModel::force_kernel() {
 
 template <bool Fracture, bool Corrected>
 void PdModel::force_kernel_impl() {
-  // (storage: site g = iy·nx + ix; an offset (a, b) pairs g with g + a + b·nx)
+  // (storage: site g = ix·sx + iy·sy, the longer axis fastest; an offset (a, b) pairs g with g + a·sx + b·sy)
   constexpr long tile = 512;  // sites per tile of the sweep (256–4096 measured: 512 best, docs/structure.md)
   const int nthreads = int(thread_fx_.size()) + 1;
   const double* ux = ux_.data();
@@ -768,12 +773,31 @@ double PdModel::strain_energy_J() const {
   return e;
 }
 
+// The state's per-site arrays are in the lattice's x-fastest order whatever the storage order
+// (checkpoints written before the longer axis became the fast index read back unchanged).
+template <class T>
+std::vector<T> PdModel::to_public_order(const std::vector<T>& v) const {
+  if (sx_ == 1 || v.empty()) return v;
+  std::vector<T> p(v.size());
+  for (int g = 0; g < ns_; ++g) p[std::size_t(site_iy(g)) * lat_.nx + site_ix(g)] = v[g];
+  return p;
+}
+template <class T>
+std::vector<T> PdModel::from_public_order(const std::vector<T>& p) const {
+  if (sx_ == 1 || p.empty()) return p;
+  std::vector<T> v(p.size());
+  for (int g = 0; g < ns_; ++g) v[g] = p[std::size_t(site_iy(g)) * lat_.nx + site_ix(g)];
+  return v;
+}
+
 PdState PdModel::save_state() const {
   PdState s;
   s.time_s = time_; s.steps = steps_;
-  s.ux = ux_; s.uy = uy_; s.vx = vx_; s.vy = vy_; s.ax = ax_; s.ay = ay_;
-  s.rhs_prev_u_x = ru_x_; s.rhs_prev_u_y = ru_y_; s.rhs_prev_v_x = rv_x_; s.rhs_prev_v_y = rv_y_;
-  s.intact = intact_;
+  s.ux = to_public_order(ux_); s.uy = to_public_order(uy_); s.vx = to_public_order(vx_); s.vy = to_public_order(vy_);
+  s.ax = to_public_order(ax_); s.ay = to_public_order(ay_);
+  s.rhs_prev_u_x = to_public_order(ru_x_); s.rhs_prev_u_y = to_public_order(ru_y_);
+  s.rhs_prev_v_x = to_public_order(rv_x_); s.rhs_prev_v_y = to_public_order(rv_y_);
+  for (const auto& m : intact_) s.intact.push_back(to_public_order(m));
   s.accel_valid = accel_valid_;
   return s;
 }
@@ -781,9 +805,12 @@ PdState PdModel::save_state() const {
 void PdModel::restore_state(const PdState& s) {
   if (s.ux.size() != std::size_t(ns_)) throw std::invalid_argument("restore_state: the state belongs to another model");
   time_ = s.time_s; steps_ = s.steps;
-  ux_ = s.ux; uy_ = s.uy; vx_ = s.vx; vy_ = s.vy; ax_ = s.ax; ay_ = s.ay;
-  ru_x_ = s.rhs_prev_u_x; ru_y_ = s.rhs_prev_u_y; rv_x_ = s.rhs_prev_v_x; rv_y_ = s.rhs_prev_v_y;
-  intact_ = s.intact;
+  ux_ = from_public_order(s.ux); uy_ = from_public_order(s.uy); vx_ = from_public_order(s.vx); vy_ = from_public_order(s.vy);
+  ax_ = from_public_order(s.ax); ay_ = from_public_order(s.ay);
+  ru_x_ = from_public_order(s.rhs_prev_u_x); ru_y_ = from_public_order(s.rhs_prev_u_y);
+  rv_x_ = from_public_order(s.rhs_prev_v_x); rv_y_ = from_public_order(s.rhs_prev_v_y);
+  if (s.intact.size() != intact_.size()) throw std::invalid_argument("restore_state: the state belongs to another model (bond offsets)");
+  for (std::size_t k = 0; k < intact_.size(); ++k) intact_[k] = from_public_order(s.intact[k]);
   refresh_bond_weights();
   accel_valid_ = s.accel_valid;
 }
@@ -822,8 +849,8 @@ void PdModel::for_each_bond(const std::function<void(int, int, bool)>& f) const 
     const auto& o = off_[k];
     for (int iy = 0; iy + o.b < lat_.ny; ++iy)
       for (int ix = std::max(0, -o.a); ix < std::min(lat_.nx, lat_.nx - o.a); ++ix) {
-        const int g = iy * lat_.nx + ix, h = int(g + o.shift);
-        if (lat_.present[g] && lat_.present[h]) f(node_of_[g], node_of_[h], intact_[k][g] != 0);
+        const int g = site(ix, iy), h = int(g + o.shift);
+        if (present_[g] && present_[h]) f(node_of_[g], node_of_[h], intact_[k][g] != 0);
       }
   }
 }
@@ -834,7 +861,7 @@ long long PdModel::break_bonds(const std::function<bool(int, int)>& cut) {
     const auto& o = off_[k];
     for (int iy = 0; iy + o.b < lat_.ny; ++iy)
       for (int ix = std::max(0, -o.a); ix < std::min(lat_.nx, lat_.nx - o.a); ++ix) {
-        const int g = iy * lat_.nx + ix, h = int(g + o.shift);
+        const int g = site(ix, iy), h = int(g + o.shift);
         if (intact_[k][g] && cut(node_of_[g], node_of_[h])) { intact_[k][g] = 0; ++broken; }
       }
   }

@@ -121,7 +121,7 @@ void PdModel::build_surface_correction_tensor() {
     a[g] = {f, 0.0, 2 * f, 0.0, f};  // f (nx² + ny²)² = f
   };
   for (int g = 0; g < ns_; ++g)
-    if (lat_.present[g] && S[g][0] + S[g][8] > 0) fit(g);
+    if (present_[g] && S[g][0] + S[g][8] > 0) fit(g);
   // Softness guard over each node's bonds: step down a stage and refit until every bond is stiff.
   for (bool changed = true; changed;) {
     changed = false;

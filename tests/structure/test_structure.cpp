@@ -111,6 +111,65 @@ TEST(PdModel, NewtonsThirdLawToRoundOff) {
   EXPECT_LT(std::abs(mz) / (scale * 0.04), 1e-12);
 }
 
+// A body taller than wide is stored with y as the fast index (fewer swept pairs wrap around a row
+// end): its forces must be those of the same body reflected across the diagonal x = y (stored x
+// fastest), reflected back, and its PdState must keep the x-fastest site order of the node ids.
+TEST(PdModel, TallLatticeStoredAlongItsLengthMatchesTheReflectedWideOne) {
+  const double dx = 1e-3;
+  auto body = [&](bool tall) {
+    Shape s = tall ? rectangle(0, 0, 12 * dx, 30 * dx) : rectangle(0, 0, 30 * dx, 12 * dx);
+    Primitive hole;
+    hole.kind = Primitive::Kind::disk;
+    hole.subtract = true;
+    hole.center_m[0] = (tall ? 5 : 11) * dx; hole.center_m[1] = (tall ? 11 : 5) * dx; hole.radius_m = 3 * dx;
+    s.primitives.push_back(hole);
+    PdConfig c = plate_config(dx, 1, 1, Dimension::plane_strain);
+    c.lattice = lattice_from_shape(s, dx, false);
+    return c;
+  };
+  PdModel wide(body(false)), tall(body(true));
+  ASSERT_EQ(wide.num_nodes(), tall.num_nodes());
+  ASSERT_EQ(wide.num_bonds(), tall.num_bonds());
+  auto f = [](double x, double y) { return 1e-4 * x + 3e-3 * x * y - 2e-5 * y; };
+  auto g = [](double x, double y) { return -4e-5 * y + 2e-3 * x * x + 1e-5 * x; };
+  wide.set_displacement([&](double x, double y, double& ux, double& uy) { ux = f(x, y); uy = g(x, y); });
+  tall.set_displacement([&](double x, double y, double& ux, double& uy) { ux = g(y, x); uy = f(y, x); });
+  std::vector<double> wfx, wfy, tfx, tfy;
+  wide.internal_force(wfx, wfy);
+  tall.internal_force(tfx, tfy);
+  const double scale = std::max(max_abs(wfx), max_abs(wfy));
+  ASSERT_GT(scale, 0);
+  double err = 0;
+  for (int n = 0; n < tall.num_nodes(); ++n) {
+    const int w = wide.nearest_node(tall.ref_y(n), tall.ref_x(n));  // the reflected node
+    ASSERT_NEAR(wide.ref_x(w), tall.ref_y(n), 1e-9 * dx);
+    ASSERT_NEAR(wide.ref_y(w), tall.ref_x(n), 1e-9 * dx);
+    err = std::max({err, std::abs(tfx[n] - wfy[w]), std::abs(tfy[n] - wfx[w])});
+  }
+  EXPECT_LT(err / scale, 1e-12);
+  // PdState in node order (the full rectangle: node n is public site n), and a restore into a
+  // fresh model continues the trajectory bitwise.
+  PdConfig c = plate_config(dx, 8, 40);
+  PdModel a(c);
+  a.set_displacement([&](double x, double y, double& ux, double& uy) { ux = f(x, y); uy = g(x, y); });
+  const double dt = 0.5 * a.stable_dt();
+  for (int k = 0; k < 20; ++k) a.step(dt);
+  const PdState s = a.save_state();
+  ASSERT_EQ(int(s.ux.size()), a.num_nodes());
+  for (int n = 0; n < a.num_nodes(); ++n) {
+    ASSERT_EQ(s.ux[n], a.ux(n));
+    ASSERT_EQ(s.vy[n], a.vy(n));
+  }
+  for (int k = 0; k < 10; ++k) a.step(dt);
+  PdModel b(c);
+  b.restore_state(s);
+  for (int k = 0; k < 10; ++k) b.step(dt);
+  for (int n = 0; n < a.num_nodes(); ++n) {
+    ASSERT_EQ(a.ux(n), b.ux(n)) << n;
+    ASSERT_EQ(a.vy(n), b.vy(n)) << n;
+  }
+}
+
 TEST(PdModel, RigidTranslationAndFiniteRotationGiveNoInternalForce) {
   PdModel m(plate_config(1e-3, 30, 20));
   std::vector<double> fx, fy;

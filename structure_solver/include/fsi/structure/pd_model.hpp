@@ -8,7 +8,8 @@
 //   partial volume   β(|ξ|) = 1, (δ + Δx/2 − |ξ|)/Δx, 0                    (2.19)
 //   micromodulus     plane strain 48E/(5π δ³ t), plane stress 9E/(π δ³ t), 1D 2E/(A δ²)   (2.9)
 //
-// Storage. The nodes live on an nx × ny lattice (x fastest; absent sites carry no intact bond).
+// Storage. The nodes live on an nx × ny lattice (absent sites carry no intact bond), stored with
+// the longer axis fastest (x when nx ≥ ny; the node ids and PdState keep x fastest either way).
 // A bond joins site g and site g + offset_k for one of the K half-family offsets (a, b) with b > 0,
 // or b = 0 and a > 0, so each bond is stored exactly once: one byte μ per (offset, site) in a
 // contiguous array per offset. Geometry (|ξ|, β, c) is per offset. The force kernel streams over
@@ -216,6 +217,15 @@ class PdModel {
   PdConfig cfg_;
   Lattice lat_;
   int ns_ = 0;                        // number of lattice sites
+  // Site g = ix·sx_ + iy·sy_: the lattice's longer axis is the fast index (fewer offset pairs wrap
+  // around a row end); node ids and PdState keep the x-fastest order of Lattice::present.
+  int sx_ = 1, sy_ = 0;
+  std::vector<std::uint8_t> present_;  // per site
+  int site(int ix, int iy) const { return ix * sx_ + iy * sy_; }
+  int site_ix(int g) const { return sx_ == 1 ? g % lat_.nx : g / lat_.ny; }
+  int site_iy(int g) const { return sx_ == 1 ? g / lat_.nx : g % lat_.ny; }
+  template <class T> std::vector<T> to_public_order(const std::vector<T>& v) const;    // site order → x fastest
+  template <class T> std::vector<T> from_public_order(const std::vector<T>& v) const;  // x fastest → site order
   std::vector<int> site_of_;          // node id → site
   std::vector<int> node_of_;          // site → node id or −1
   std::vector<double> x0_, y0_;       // reference positions per site
