@@ -9,6 +9,7 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+#include <type_traits>
 
 namespace fsi::structure {
 
@@ -405,6 +406,9 @@ void PdModel::force_kernel_impl() {
   const int nthreads = int(thread_fx_.size()) + 1;
   const double* ux = ux_.data();
   const double* uy = uy_.data();
+  // The Verlet step adds the j side in its closing kick (one pass over the sites less).
+  const bool defer_jside = !Fracture && nthreads == 1 && defer_jside_;
+  jside_pending_ = defer_jside;
   // One thread's share of every offset's bonds; returns its blow-up flags.
   auto sweep = [&](const int tid, const int nt) {
     long flags = 0;
@@ -412,8 +416,12 @@ void PdModel::force_kernel_impl() {
     double* fy = tid == 0 ? fy_.data() : thread_fy_[tid - 1].data();
     double* jx = Fracture ? nullptr : jside_x_[tid].data();
     double* jy = Fracture ? nullptr : jside_y_[tid].data();
+    // Without fracture f_i only gets the i side of its own tile's bonds: on one thread it is zeroed
+    // tile by tile below, in cache (with threads, f_ also holds the other threads' sums: zeroed
+    // here). The fracture kernel subtracts f_j into f itself: zeroed here.
+    const bool zero_by_tile = !Fracture && nt == 1;
     for (double* v : {fx, fy, jx, jy})
-      if (v) std::fill(v, v + ns_, 0.0);
+      if (v && !(zero_by_tile && (v == fx || v == fy))) std::fill(v, v + ns_, 0.0);
     // Each offset's bonds are swept over the flattened lattice (not row by row), so a thin body
     // (the flap: 20 nodes across) still gets long vector loops. Pairs that wrap around a row end,
     // or touch an absent site, have intact_ = 0 and contribute nothing. The sweep goes tile by tile
@@ -423,6 +431,11 @@ void PdModel::force_kernel_impl() {
     const long n_tiles = (long(ns_) + tile - 1) / tile;
     for (long t = n_tiles * tid / nt; t < n_tiles * (tid + 1) / nt; ++t)
     for (std::size_t k = 0; k < off_.size(); ++k) {
+      if (zero_by_tile && k == 0) {
+        const long t1 = std::min(long(ns_), (t + 1) * tile);
+        std::fill(fx + t * tile, fx + t1, 0.0);
+        std::fill(fy + t * tile, fy + t1, 0.0);
+      }
       const Offset o = off_[k];
       std::uint8_t* m = intact_[k].data();
       const float* G = Corrected ? corr_[k].data() : nullptr;
@@ -492,8 +505,10 @@ void PdModel::force_kernel_impl() {
       }
     }
     if constexpr (!Fracture) {
+      if (!defer_jside) {
 #pragma omp simd
-      for (int g = 0; g < ns_; ++g) { fx[g] += jx[g]; fy[g] += jy[g]; }
+        for (int g = 0; g < ns_; ++g) { fx[g] += jx[g]; fy[g] += jy[g]; }
+      }
     }
     return flags;
   };
@@ -619,24 +634,35 @@ void PdModel::verlet_step(double dt) {
   }
   time_ += dt;
   apply_constraints(time_);
+  defer_jside_ = true;  // the PMB kernel may leave its j-side sums to the kick below
   force_kernel();
+  defer_jside_ = false;
   const double inv_rho = 1.0 / cfg_.density_kg_m3, cd = cfg_.damping_kg_m3_s;
   const double denom = 1.0 / (1.0 + h * cd * inv_rho);
   double probe = 0;  // Σ 0·(u, v): NaN as soon as one is NaN or ±Inf
   // (raw pointers: with the reduction GCC would otherwise reload the vectors' data pointers and
   // fall back to gathers/scatters)
-  const double *FX = fx_.data(), *FY = fy_.data(), *BX = bx_.data(), *BY = by_.data(), *UX = ux_.data(), *UY = uy_.data();
-  double *VX = vx_.data(), *VY = vy_.data(), *AX = ax_.data(), *AY = ay_.data();
+  const double *BX = bx_.data(), *BY = by_.data(), *UX = ux_.data(), *UY = uy_.data();
+  double *FX = fx_.data(), *FY = fy_.data(), *VX = vx_.data(), *VY = vy_.data(), *AX = ax_.data(), *AY = ay_.data();
+  // f_int = f (i side) + the j side when the kernel left it; f keeps the whole force.
+  auto kick = [&](auto jside_pending) {
+    const double* JX = jside_pending ? jside_x_[0].data() : nullptr;
+    const double* JY = jside_pending ? jside_y_[0].data() : nullptr;
 #pragma omp simd reduction(+ : probe)
-  for (int g = 0; g < ns_; ++g) {
-    const double fx = (FX[g] + BX[g]) * inv_rho, fy = (FY[g] + BY[g]) * inv_rho;
-    const double vx = (VX[g] + h * fx) * denom, vy = (VY[g] + h * fy) * denom;
-    VX[g] = vx;
-    VY[g] = vy;
-    AX[g] = fx - cd * inv_rho * vx;
-    AY[g] = fy - cd * inv_rho * vy;
-    probe += 0.0 * (UX[g] + UY[g] + vx + vy);
-  }
+    for (int g = 0; g < ns_; ++g) {
+      if constexpr (decltype(jside_pending)::value) { FX[g] += JX[g]; FY[g] += JY[g]; }
+      const double fx = (FX[g] + BX[g]) * inv_rho, fy = (FY[g] + BY[g]) * inv_rho;
+      const double vx = (VX[g] + h * fx) * denom, vy = (VY[g] + h * fy) * denom;
+      VX[g] = vx;
+      VY[g] = vy;
+      AX[g] = fx - cd * inv_rho * vx;
+      AY[g] = fy - cd * inv_rho * vy;
+      probe += 0.0 * (UX[g] + UY[g] + vx + vy);
+    }
+  };
+  if (jside_pending_) kick(std::true_type{});
+  else kick(std::false_type{});
+  jside_pending_ = false;
   if (!(probe == 0)) ++blowup_flags_;
   apply_constraints(time_);
   accel_valid_ = true;

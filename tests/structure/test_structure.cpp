@@ -170,6 +170,34 @@ TEST(PdModel, TallLatticeStoredAlongItsLengthMatchesTheReflectedWideOne) {
   }
 }
 
+// The force loop split over two threads (each with its own force and j-side arrays) gives the one
+// thread's forces and trajectory to round-off (the sums' order differs), step after step.
+TEST(PdModel, TwoThreadsGiveTheOneThreadForcesAndSteps) {
+  PdConfig c = plate_config(1e-3, 60, 45);
+  std::vector<double> f1x, f1y, f2x, f2y;
+  auto field = [](double x, double y, double& ux, double& uy) { ux = 1e-4 * x + 2e-3 * x * y; uy = -3e-5 * y + 1e-3 * x * x; };
+  c.threads = 1;
+  PdModel one(c);
+  c.threads = 2;
+  PdModel two(c);
+  one.set_displacement(field);
+  two.set_displacement(field);
+  const double dt = 0.5 * one.stable_dt();
+  for (int k = 0; k < 5; ++k) { one.step(dt); two.step(dt); }
+  one.internal_force(f1x, f1y);
+  two.internal_force(f2x, f2y);
+  const double scale = std::max(max_abs(f1x), max_abs(f1y));
+  ASSERT_GT(scale, 0);
+  double err = 0, du = 0, u = 0;
+  for (int n = 0; n < one.num_nodes(); ++n) {
+    err = std::max({err, std::abs(f1x[n] - f2x[n]), std::abs(f1y[n] - f2y[n])});
+    du = std::max({du, std::abs(one.ux(n) - two.ux(n)), std::abs(one.uy(n) - two.uy(n))});
+    u = std::max({u, std::abs(one.ux(n)), std::abs(one.uy(n))});
+  }
+  EXPECT_LT(err / scale, 1e-12);
+  EXPECT_LT(du / u, 1e-12);
+}
+
 TEST(PdModel, RigidTranslationAndFiniteRotationGiveNoInternalForce) {
   PdModel m(plate_config(1e-3, 30, 20));
   std::vector<double> fx, fy;

@@ -251,6 +251,8 @@ class PdModel {
   double lambda_ = 0;                 // fictitious density (Kilic & Madenci 2010, eq. 21)
   std::vector<std::vector<double>> thread_fx_, thread_fy_;
   std::vector<std::vector<double>> jside_x_, jside_y_;  // per thread: the kernel's j-side sums
+  bool defer_jside_ = false;    // verlet_step: leave the j side out of f_ (the kick adds it)
+  bool jside_pending_ = false;  // f_ lacks jside_[0] (set by the kernel when it deferred)
   double c_ = 0, delta_ = 0, dV_ = 0, s0_ = 0;
   double time_ = 0;
   long steps_ = 0;
