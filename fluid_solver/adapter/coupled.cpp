@@ -40,6 +40,9 @@ struct CouplingOptions {
   double startup_tolerance = 0;     // stop the start-up early once the body force changes less than this per unit time
   std::string startup_state = "fluid_startup.state";  // relative to the output directory
   bool reuse_startup = true;        // reload a matching saved start-up instead of recomputing it
+  // The fluid a closed surface encloses (ibm/enclosed_fluid.hpp): "measured" adds its momentum
+  // change to the structure's load (Uhlmann 2005, eq. 24), "ignored" leaves the load −Σ F_l ΔV_l.
+  bool enclosed_fluid = false;
 };
 
 CouplingOptions read_options(const scene::Table& fluid) {
@@ -52,6 +55,7 @@ CouplingOptions read_options(const scene::Table& fluid) {
     o.startup_tolerance = c->number_or("startup_tolerance", 0.0, scene::Range::non_negative());
     o.startup_state = c->string_or("startup_state", o.startup_state);
     o.reuse_startup = c->boolean_or("reuse_startup", true);
+    o.enclosed_fluid = c->string_or("enclosed_fluid", "ignored", {"ignored", "measured"}) == "measured";
     c->finish();
   }
   return o;
@@ -135,7 +139,7 @@ void add_surfaces(ibm::ImmersedBoundary& ib, const Surfaces& s, const std::strin
 std::array<double, 2> total_force(const std::vector<ibm::DeformableSurface*>& surfaces) {
   std::array<double, 2> f{0, 0};
   for (auto* s : surfaces) {
-    auto t = s->total_force_on_fluid_nd();
+    auto t = s->total_interface_force_nd();
     f[0] += t[0], f[1] += t[1];
   }
   return f;
@@ -294,6 +298,7 @@ class CoupledFluid {
   }
   void rebuild_markers();
   void set_markers(fsi::Participant& p);
+  void measure_enclosed_fluid();  // [fluid.coupling] enclosed_fluid = "measured": every closed surface
   void save_checkpoint(unsigned window);
 
   const std::string scene_path_, out_dir_, endpoint_, name_;
@@ -409,6 +414,7 @@ void CoupledFluid::start_up() {
   auto cf = std::make_unique<CoupledForcing>(std::move(ib_));
   forcing_ = cf.get();
   add_surfaces(forcing_->ib(), sf_, p.peer_name(), opt_.forcing_iterations, surfaces_);
+  measure_enclosed_fluid();
   forcing_->extra["startup"] = su;
   run_->set_forcing(std::move(cf));
 }
@@ -473,10 +479,17 @@ void CoupledFluid::rebuild_markers() {
   sf_ = surfaces_from_peer(p, opt_.marker_spacing, opt_.retraction, h(), grid(), name_);
   forcing_->ib().remove_surfaces();
   add_surfaces(forcing_->ib(), sf_, p.peer_name(), opt_.forcing_iterations, surfaces_);
+  measure_enclosed_fluid();
   const std::size_t n = sf_.size();
   xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n);
   p.set_mesh(sf_.mesh(), sf_.dv);
   ++marker_rebuilds_;
+}
+
+void CoupledFluid::measure_enclosed_fluid() {
+  if (!opt_.enclosed_fluid) return;
+  for (auto* s : surfaces_)  // solids only, like the retraction: an open chain closes through its ends
+    if (s->size() >= 3) s->measure_enclosed_fluid(opt_.retraction * h());
 }
 
 // The markers where the structure's motion puts them (ΔX_l = u_i / L0, mapped by the coupler).
@@ -524,13 +537,14 @@ void CoupledFluid::run_windows() {
     }
     if (p.peer_mesh_changed()) rebuild_markers();
     set_markers(p);
+    forcing_->ib().begin_step(S.u(), S.v());  // the enclosed fluid's momentum at the window's start
     const double step = std::min(dt, p.max_time_step());
     const auto t0 = Clock::now();
     run_->advance(step);  // RK3 + projection with the IBM forcing toward the marker velocities
     compute_s_ += io::since(t0);
     std::size_t off = 0;
     for (auto* s : surfaces_) {
-      const auto f = s->force_on_fluid_nd();  // F_l ΔV_l on the fluid, step average
+      const auto f = s->interface_force_nd();  // F_l ΔV_l on the fluid (− dp_l/dt of the enclosed fluid), step average
       for (std::size_t l = 0; l < s->size(); ++l) force_[off + l] = {f[2 * l], f[2 * l + 1]};
       off += s->size();
     }
@@ -572,6 +586,7 @@ void CoupledFluid::finish() {
   forcing_->extra["marker_rebuilds"] = marker_rebuilds_;
   forcing_->extra["markers_held_on_boundary"] = markers_held_;  // marker-steps held inside the box
   forcing_->extra["marker_chains"] = sf_.chains.size();
+  forcing_->extra["enclosed_fluid"] = opt_.enclosed_fluid ? "measured" : "ignored";
   forcing_->extra["windows"] = windows_done_;
   forcing_->extra["scheme"] = scheme_name(p.scheme());
   {  // the composite body's drag and lift over the accepted windows, from the CSV (it holds them across a restart)

@@ -53,6 +53,23 @@ std::array<double, 2> DeformableSurface::total_force_on_fluid_nd() const {
   return f;
 }
 
+std::array<double, 2> DeformableSurface::total_interface_force_nd() const {
+  const auto f = interface_force_nd();
+  std::array<double, 2> t{0, 0};
+  for (std::size_t l = 0; l < size(); ++l) { t[0] += f[2 * l]; t[1] += f[2 * l + 1]; }
+  return t;
+}
+
+void DeformableSurface::measure_enclosed_fluid(double outline_offset) {
+  if (size() < 3)
+    throw std::invalid_argument("deformable surface '" + name_ + "': " + std::to_string(size()) +
+                                " markers enclose no fluid; set [fluid.coupling] enclosed_fluid = \"ignored\"");
+  enclosed_on_ = true;
+  outline_offset_ = outline_offset;
+  momentum_rate_.assign(2 * size(), 0.0);
+  interface_step_.assign(2 * size(), 0.0);
+}
+
 // ---------------------------------------------------------------- immersed boundary
 ImmersedBoundary::ImmersedBoundary(const Grid& grid, Options options) : grid_(grid), opt_(std::move(options)) {
   if (!opt_.dp_probes.empty() && opt_.dp_probes.size() != 4)
@@ -232,6 +249,15 @@ void ImmersedBoundary::update_body(RigidBody& b, std::size_t index, const Field&
   }
 }
 
+void ImmersedBoundary::begin_step(const Field& u, const Field& v) {
+  for (auto& s : surfaces_) {
+    if (!s->enclosed_on_) continue;
+    s->enclosed_.build(grid_, s->group_.m, s->outline_offset_);
+    s->enclosed_.momentum(u, v, s->momentum_start_);
+    s->enclosed_ready_ = true;
+  }
+}
+
 void ImmersedBoundary::apply(Field& u, Field& v, double dt_k, double t_k, int substep) {
   if (!(dt_k > 0)) throw std::invalid_argument("IBM: substep length dt_k must be positive");
   for (auto& b : bodies_) {
@@ -323,6 +349,17 @@ void ImmersedBoundary::end_step(const FlowView& flow) {
     for (std::size_t k = 0; k < s->force_acc_.size(); ++k) s->force_step_[k] = s->force_acc_[k] * ws;
     std::fill(s->force_acc_.begin(), s->force_acc_.end(), 0.0);
     s->acc_dt_ = 0;
+    if (s->enclosed_on_) {  // F_l ΔV_l − dp_l/dt (Uhlmann 2005, eq. 24); no begin_step: no rate
+      if (s->enclosed_ready_) {
+        s->enclosed_.momentum(flow.u, flow.v, s->momentum_end_);
+        for (std::size_t k = 0; k < s->momentum_rate_.size(); ++k)
+          s->momentum_rate_[k] = (s->momentum_end_[k] - s->momentum_start_[k]) / flow.dt;
+      } else {
+        std::fill(s->momentum_rate_.begin(), s->momentum_rate_.end(), 0.0);
+      }
+      s->enclosed_ready_ = false;
+      for (std::size_t k = 0; k < s->force_step_.size(); ++k) s->interface_step_[k] = s->force_step_[k] - s->momentum_rate_[k];
+    }
   }
   acc_dt_ = 0;
   t_series_.push_back(flow.t);
@@ -501,8 +538,8 @@ std::array<double, 2> ImmersedBoundary::composite_load_nd() const {
   std::array<double, 2> f{0, 0};
   for (const BodyLoad& L : loads_) f[0] += L.fx, f[1] += L.fy;
   for (const auto& s : surfaces_) {
-    const auto t = s->total_force_on_fluid_nd();
-    f[0] -= t[0], f[1] -= t[1];  // the surface's load is the reaction to its force on the fluid
+    const auto t = s->total_interface_force_nd();
+    f[0] -= t[0], f[1] -= t[1];  // the surface's load: the reaction, net of its enclosed fluid's momentum change
   }
   return f;
 }

@@ -21,6 +21,7 @@
 #include <io/io.hpp>
 #include "fsi/fluid/forcing.hpp"
 #include "ibm/body.hpp"
+#include "ibm/enclosed_fluid.hpp"
 
 namespace fsi::checkpoint {
 class Writer;
@@ -68,6 +69,17 @@ class DeformableSurface {
   void set_markers(std::span<const double> xy_nd, std::span<const double> velocity_nd);
   std::span<const double> force_on_fluid_nd() const { return force_step_; }
   std::array<double, 2> total_force_on_fluid_nd() const;
+  // Count the fluid the chain encloses in the load (enclosed_fluid.hpp): from then on each step
+  // measures dp_l/dt, the rate of change of the enclosed momentum marker l owns. `outline_offset`
+  // (nondimensional) is how far the markers sit inside the body's outline (r_d h). An open chain
+  // is closed through its ends (a solid on a wall or another body); a membrane must not call this.
+  void measure_enclosed_fluid(double outline_offset);
+  bool measures_enclosed_fluid() const { return enclosed_on_; }
+  // The force whose reaction is the structure's load: F_l ΔV_l − dp_l/dt (Uhlmann 2005, eq. 24),
+  // step average; the IBM force itself when the enclosed fluid is not measured.
+  std::span<const double> interface_force_nd() const { return enclosed_on_ ? interface_step_ : force_step_; }
+  std::array<double, 2> total_interface_force_nd() const;
+  std::span<const double> enclosed_momentum_rate_nd() const { return momentum_rate_; }
   double slip_error() const { return group_.slip_error; }
   const MarkerSet& markers() const { return group_.m; }
 
@@ -77,6 +89,12 @@ class DeformableSurface {
   MarkerGroup group_;
   std::vector<double> force_acc_, force_step_;  // Σ_k dt_k F_l ΔV_l, and its step average
   double acc_dt_ = 0;
+  // The enclosed fluid (off unless measure_enclosed_fluid()): its faces for this step, p_l at the
+  // step's start, dp_l/dt over the step, and F_l ΔV_l − dp_l/dt.
+  bool enclosed_on_ = false, enclosed_ready_ = false;
+  double outline_offset_ = 0;
+  EnclosedFluid enclosed_;
+  std::vector<double> momentum_start_, momentum_end_, momentum_rate_, interface_step_;
 };
 
 struct BodyLoad {
@@ -98,13 +116,17 @@ class ImmersedBoundary final : public ImmersedForcing {
   const Options& options() const { return opt_; }
   double slip_error() const;  // max over all markers of |U_p − I u**| after the last forcing
   // The hydrodynamic load on the composite body, step average, nondimensional: Σ over the rigid
-  // bodies of their load plus Σ over the deformable surfaces of the reaction −Σ_l F_l ΔV_l.
+  // bodies of their load plus Σ over the deformable surfaces of the reaction −Σ_l (F_l ΔV_l −
+  // dp_l/dt) (the enclosed fluid's term only where measured).
   std::array<double, 2> composite_load_nd() const;
   // max and rms of |U_p − I u**|/U_ref over all markers after the last forcing
   double slip_error_relative() const;
   double slip_rms_relative() const;
   void set_output_dir(const std::string& dir);
 
+  // Before a fluid step whose markers are set: the deformable surfaces that measure their
+  // enclosed fluid take its faces and its momentum at the step's start from (u, v).
+  void begin_step(const Field& u, const Field& v);
   void apply(Field& u_star, Field& v_star, double dt_k, double t_k, int substep) override;
   void end_step(const FlowView& flow) override;
   void write_output(const std::string& out_dir, int frame, const FlowView& flow) override;
