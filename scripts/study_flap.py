@@ -873,7 +873,9 @@ def overshoot_study(runs, docs, period=0.36, rho_s=2440.0, omega1=17.6):
 BUDGET_T_S = 2.0
 BUDGET_MEAN_S = (1.5, 2.0)
 BUDGET_BASE = {"h": 0.025, "dx": 5.0e-5, "sc": True, "frac": 1.5e-5 / 2.88282e-5, "window": 1.5e-3, "markers": 1.0, "iface": "nodes",
-               "ns": 2, "slip": 0.0, "retraction": 0.0}  # the demo's dt_s = 1.5e-5 s; ns, slip, retraction: the IBM forcing
+               "ns": 2, "slip": 0.0, "retraction": 0.0, "mp": False, "enc": False}
+# the demo's dt_s = 1.5e-5 s; ns, slip, retraction: the IBM forcing; mp: markers at the window's
+# midpoint ([fluid.coupling] marker_position); enc: the enclosed fluid in the load (enclosed_fluid)
 BUDGET_RUNS = (  # name, group, overrides of BUDGET_BASE
     ("base", "base", {}),
     ("dx2e-4", "PD dx (surface correction)", {"dx": 2.0e-4}),
@@ -904,6 +906,11 @@ BUDGET_RUNS += (("dx1e-4-f0.9", "PD dx at the shipped PD step 0.9", {"dx": 1.0e-
                 ("bs-dx1e-4-f0.9", "interface on the body surface at the shipped PD step 0.9", {"dx": 1.0e-4, "iface": "body_surface", "frac": 0.9}),
                 ("bs-h0.05-f0.9", "fluid h, the shipped demo", {"h": 0.05, "iface": "body_surface", "frac": 0.9}),
                 ("bs-h0.0125-f0.9", "fluid h, the shipped demo", {"h": 0.0125, "iface": "body_surface", "frac": 0.9}))
+SHIPPED = {"iface": "body_surface", "frac": 0.9}
+BUDGET_RUNS += tuple((name, "window dt at the shipped settings", dict(SHIPPED, **over)) for name, over in (
+    ("bs-w3e-3", {"window": 3.0e-3}), ("bs-w7.5e-4", {"window": 7.5e-4}), ("bs-w3.75e-4", {"window": 3.75e-4}),
+    ("mp-w3e-3", {"window": 3.0e-3, "mp": True}), ("mp-w1.5e-3", {"mp": True}), ("mp-w7.5e-4", {"window": 7.5e-4, "mp": True}),
+    ("mp-w3.75e-4", {"window": 3.75e-4, "mp": True}), ("enc-w1.5e-3", {"enc": True}), ("mpenc-w1.5e-3", {"mp": True, "enc": True})))
 SLIP_RUNS = ("ibm-ns2", "ibm-ns4", "ibm-ns8", "ibm-slip0.02", "ibm-slip0.01", "ibm-retract0.3", "ibm-ns8-retract0.3")
 BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base value), run names
     ("fluid h (L0)", "h", ("h0.05", "base", "h0.0125")),
@@ -916,6 +923,10 @@ BUDGET_GROUPS = (  # group, parameter, levels coarse -> fine (None: the base val
     ("marker spacing (h)", "markers", ("markers2", "base", "markers0.5")),
     ("PD dx (m) at the shipped PD step 0.9", "dx", ("dx1e-4-f0.9", "ibm-ns2", "dx2.5e-5-f0.9")),
     ("fluid h (L0), the shipped demo (outline interface, PD step 0.9)", "h", ("bs-h0.05-f0.9", "bs-dx5e-5-f0.9", "bs-h0.0125-f0.9")),
+    ("window dt (s), the shipped demo (markers at the window's end)", "window", ("bs-w3e-3", "bs-dx5e-5-f0.9", "bs-w7.5e-4")),
+    ("window dt (s), the shipped demo, finest three", "window", ("bs-dx5e-5-f0.9", "bs-w7.5e-4", "bs-w3.75e-4")),
+    ("window dt (s), markers at the window's midpoint", "window", ("mp-w3e-3", "mp-w1.5e-3", "mp-w7.5e-4")),
+    ("window dt (s), markers at the window's midpoint, finest three", "window", ("mp-w1.5e-3", "mp-w7.5e-4", "mp-w3.75e-4")),
 )
 
 
@@ -954,6 +965,9 @@ def budget_scene(p, name, cpu, bin_dir):
     text = sub(text, r"^forcing_iterations = \S+", f"forcing_iterations = {p['ns']}")
     if p["retraction"] > 0:
         text = sub(text, r"^forcing_iterations = \S+", f"forcing_iterations = {p['ns']}\nretraction = {p['retraction']:g}")
+    if p["mp"] or p["enc"]:
+        extra = ('\nmarker_position = "midpoint"' if p["mp"] else "") + ('\nenclosed_fluid = "measured"' if p["enc"] else "")
+        text = sub(text, r"^forcing_iterations = \S+", f"forcing_iterations = {p['ns']}{extra}")
     if p["slip"] > 0:  # Breugem iterations to a slip tolerance (docs/ibm.md), at most 50
         text = sub(text, r"^\[fluid.coupling\]$", f"[fluid.ibm]\nslip_tolerance = {p['slip']:g}\nmax_forcing_iterations = 50\n\n[fluid.coupling]")
     # the shipped scene's interface line (and its comment) goes; BUDGET_BASE names the interface

@@ -43,6 +43,10 @@ struct CouplingOptions {
   // The fluid a closed surface encloses (ibm/enclosed_fluid.hpp): "measured" adds its momentum
   // change to the structure's load (Uhlmann 2005, eq. 24), "ignored" leaves the load −Σ F_l ΔV_l.
   bool enclosed_fluid = false;
+  // Where the markers sit during a window's fluid step: "window_end" at X(t_n+1) (first order in
+  // the window), or "midpoint" at ½(X(t_n) + X(t_n+1)), where the window-mean velocity the
+  // structure sends belongs (the midpoint rule: second order).
+  bool midpoint_markers = false;
 };
 
 CouplingOptions read_options(const scene::Table& fluid) {
@@ -56,6 +60,7 @@ CouplingOptions read_options(const scene::Table& fluid) {
     o.startup_state = c->string_or("startup_state", o.startup_state);
     o.reuse_startup = c->boolean_or("reuse_startup", true);
     o.enclosed_fluid = c->string_or("enclosed_fluid", "ignored", {"ignored", "measured"}) == "measured";
+    o.midpoint_markers = c->string_or("marker_position", "window_end", {"window_end", "midpoint"}) == "midpoint";
     c->finish();
   }
   return o;
@@ -327,6 +332,10 @@ class CoupledFluid {
   std::optional<io::CsvWriter> csv_;
   FlowState iterate_;  // the implicit iteration's checkpoint (the window's start)
   std::vector<double> xy_, vel_;
+  // marker_position = "midpoint": the displacement of this iterate (x, y per marker) and the
+  // accepted one at the window's start (zero at t = 0: the structure starts at rest)
+  std::vector<double> disp_, disp_start_;
+  bool disp_start_from_current_ = false;  // after a re-mesh: no start value on the new markers
   std::vector<fsi::Vec2> force_;
   long marker_rebuilds_ = 0, markers_held_ = 0, windows_done_ = 0;
   bool begun_ = false;
@@ -421,7 +430,7 @@ void CoupledFluid::start_up() {
 
 void CoupledFluid::begin_windows() {
   const std::size_t n = sf_.size();
-  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n);
+  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n), disp_.assign(2 * n, 0.0), disp_start_.assign(2 * n, 0.0);
   // SI, the unit in each name (docs/conventions.md "Units in output files"); run_windows converts
   const std::vector<std::string> csv_cols{"t_s", "window", "iterations", "force_on_fluid_x_N_m", "force_on_fluid_y_N_m",
                                           "max_marker_displacement_m", "slip_error_m_s", "drag_N_m", "lift_N_m",
@@ -430,6 +439,14 @@ void CoupledFluid::begin_windows() {
   if (resume_) {  // the rest of the checkpoint: the IBM, then the loop
     forcing_->ib().restore_state(*resume_, out_.string());
     windows_done_ = long(resume_->integer("windows_done"));
+    if (opt_.midpoint_markers) {
+      const auto d0 = resume_->numbers("markers.start_displacement");
+      if (d0.size() != disp_start_.size())
+        throw std::runtime_error("restart: the checkpoint's markers.start_displacement has " + std::to_string(d0.size()) +
+                                 " numbers, the interface " + std::to_string(disp_start_.size()) +
+                                 " (the checkpoint was written with another [fluid.coupling] marker_position or mesh)");
+      disp_start_.assign(d0.begin(), d0.end());
+    }
     csv_resume_bytes = std::uint64_t(resume_->integer("csv_bytes"));
     resume_->finish();
   }
@@ -465,6 +482,7 @@ void CoupledFluid::save_checkpoint(unsigned window) {
   w.text("startup", forcing_->extra["startup"].dump());
   forcing_->ib().save_state(w);
   w.integer("windows_done", windows_done_);
+  if (opt_.midpoint_markers) w.numbers("markers.start_displacement", disp_start_);
   w.integer("csv_bytes", std::int64_t(csv_->bytes()));
   checkpoint::Header hd;
   hd.scene_hash = scene_hash_, hd.window = window, hd.time = S.time(), hd.name = name_;
@@ -481,7 +499,8 @@ void CoupledFluid::rebuild_markers() {
   add_surfaces(forcing_->ib(), sf_, p.peer_name(), opt_.forcing_iterations, surfaces_);
   measure_enclosed_fluid();
   const std::size_t n = sf_.size();
-  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n);
+  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n), disp_.assign(2 * n, 0.0), disp_start_.assign(2 * n, 0.0);
+  disp_start_from_current_ = true;  // the new markers' first window: from its own end positions
   p.set_mesh(sf_.mesh(), sf_.dv);
   ++marker_rebuilds_;
 }
@@ -499,9 +518,12 @@ void CoupledFluid::set_markers(fsi::Participant& p) {
   const auto d = p.read(fsi::fields::displacements);
   const auto v = p.read(fsi::fields::velocities);
   max_disp_ = 0;
+  for (std::size_t l = 0; l < n; ++l) disp_[2 * l] = d[l].x, disp_[2 * l + 1] = d[l].y;
+  if (disp_start_from_current_) disp_start_ = disp_, disp_start_from_current_ = false;
+  const double w_end = opt_.midpoint_markers ? 0.5 : 1.0;  // X = X0 + w d(t_n+1) + (1 − w) d(t_n)
   for (std::size_t l = 0; l < n; ++l) {
-    xy_[2 * l] = sf_.xy0[2 * l] + d[l].x;
-    xy_[2 * l + 1] = sf_.xy0[2 * l + 1] + d[l].y;
+    xy_[2 * l] = sf_.xy0[2 * l] + w_end * d[l].x + (1 - w_end) * disp_start_[2 * l];
+    xy_[2 * l + 1] = sf_.xy0[2 * l + 1] + w_end * d[l].y + (1 - w_end) * disp_start_[2 * l + 1];
     vel_[2 * l] = v[l].x;
     vel_[2 * l + 1] = v[l].y;
     max_disp_ = std::max(max_disp_, std::hypot(d[l].x, d[l].y));
@@ -558,6 +580,7 @@ void CoupledFluid::run_windows() {
     const auto t1 = Clock::now();
     run_->write_step_output();  // the window is accepted: its frame and monitors show the converged iterate
     ++windows_done_;
+    disp_start_ = disp_;  // the next window starts where this one ended
     const auto F = total_force(surfaces_);
     recent_force_[std::size_t(windows_done_ - 1) % kRing] = {F[0], F[1]};
     const auto load = forcing_->ib().composite_load_nd();  // fixed bodies + the structure, on the body
