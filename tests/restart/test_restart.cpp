@@ -223,7 +223,8 @@ namespace {
 // configs/flap_coarse_test*.toml, shortened: a short start-up, `windows` windows, checkpoints
 // every `every`, frames every 3 windows so that the .pvd series cross the restart, and the
 // acceleration `acceleration` (the shipped IQN-ILS, Aitken or constant under-relaxation).
-std::string flap_scene(const std::string& file, int windows, int every, const std::string& acceleration) {
+std::string flap_scene(const std::string& file, int windows, int every, const std::string& acceleration,
+                       const std::string& fluid_coupling = "") {
   std::string s = slurp(fs::path(source) / "configs" / file);
   auto replace = [&](const std::string& from, const std::string& to) {
     const auto at = s.find(from);
@@ -232,6 +233,7 @@ std::string flap_scene(const std::string& file, int windows, int every, const st
   };
   replace("windows = 200", "windows = " + std::to_string(windows) + "\ncheckpoint_every = " + std::to_string(every));
   replace("startup_time = 3.0", "startup_time = 0.3");
+  if (!fluid_coupling.empty()) replace("[fluid.coupling]", "[fluid.coupling]\n" + fluid_coupling);
   replace("interval = 0.0 ", "interval = 0.009 ");      // fluid frames every 3 windows (window 3e-3 T0)
   replace("frame_interval_s = 0.3", "frame_interval_s = 0.0045");  // structure frames every 3 windows
   if (acceleration == "constant") {  // under-relaxation without memory across windows
@@ -278,6 +280,7 @@ struct FlapCase {
   std::vector<std::string> series{"fluid", "fluid_markers", "structure"};
   std::vector<std::string> csvs{"fluid_interface.csv", "fluid_bodies.csv", "structure_watch.csv"};
   int windows = 30, every = 5, kill_after = 10;
+  std::string fluid_coupling;                  // extra [fluid.coupling] keys
 };
 
 // kill -9 a participant mid-run, restart, and compare every output with an uninterrupted run.
@@ -292,7 +295,7 @@ void kill_and_restart_flap(const FlapCase& c) {
   ::setenv("OMP_NUM_THREADS", "1", 1);  // fixed thread count: bitwise-reproducible runs
   Dir d;
   const fs::path scene = d.path / "flap.toml";
-  std::ofstream(scene) << flap_scene(c.file, c.windows, c.every, c.acceleration);
+  std::ofstream(scene) << flap_scene(c.file, c.windows, c.every, c.acceleration, c.fluid_coupling);
   auto ref = Launch(scene, d.path / "ref").finish();
   ASSERT_EQ(ref.code, 0) << ref.output;
 
@@ -447,6 +450,13 @@ void kill_and_restart_fracture(bool sigterm = false) {
 #ifndef FSI_RESTART_SLOW
 // The shipped acceleration (IQN-ILS, 8 reused windows): its secant history crosses the restart.
 TEST(Restart, FlapIqnIlsKill9IsBitwise) { kill_and_restart_flap({}); }
+// Markers at the window's midpoint (the fluid's checkpoint carries the window's start
+// displacement) and the enclosed fluid in the load.
+TEST(Restart, FlapMidpointMarkersEnclosedFluidKill9IsBitwise) {
+  FlapCase c;
+  c.fluid_coupling = "marker_position = \"midpoint\"\nenclosed_fluid = \"measured\"";
+  kill_and_restart_flap(c);
+}
 TEST(Restart, FlapAitkenKill9IsBitwise) {
   FlapCase c;
   c.acceleration = "aitken";
