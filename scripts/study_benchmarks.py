@@ -78,6 +78,19 @@ CASES = {
     "fsi3_novt": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
                       label="FSI3 (PD, LPS, displacement test only: not shipped)",
                       set={("coupling", "velocity_tolerance_m_s"): "0.0", ("coupling", "extrapolation"): '"none"'}),
+    # The coupling's momentum balance and time accuracy (docs/benchmarks-notes.md): the flag's
+    # enclosed fluid in its load ([fluid.coupling] enclosed_fluid), the markers at the window's
+    # midpoint (marker_position), both, and half the window (the temporal error).
+    **{f"{c}_{v}": dict(scene=TH / f"{c}.toml", coupled=True, window=w * (0.5 if v.endswith("dt2") else 1.0), end=(e, 3.0),
+                        base=c, label=f"{c.upper()} (PD, LPS, {lab}: study)", set=st)
+       for c, w, e in (("fsi2", 1e-3, 15.0), ("fsi3", 5e-4, 8.0))
+       for v, lab, st in (
+           ("enc", "enclosed fluid measured", {("fluid.coupling", "enclosed_fluid"): '"measured"'}),
+           ("mp", "markers at the window midpoint", {("fluid.coupling", "marker_position"): '"midpoint"'}),
+           ("encmp", "enclosed fluid, midpoint markers",
+            {("fluid.coupling", "enclosed_fluid"): '"measured"', ("fluid.coupling", "marker_position"): '"midpoint"'}),
+           ("encmp_dt2", "enclosed fluid, midpoint markers, half the window",
+            {("fluid.coupling", "enclosed_fluid"): '"measured"', ("fluid.coupling", "marker_position"): '"midpoint"'}))},
     "csm1": dict(scene=TH / "csm1.toml", structure_only=True),
     "csm2": dict(scene=TH / "csm2.toml", structure_only=True),
     "csm3": dict(scene=TH / "csm3.toml", structure_only=True, full_only=True),
