@@ -221,7 +221,7 @@ def run_case(case, dh, quick, timeout_s):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     load0, t0 = load_avg(), time.time()
     print(f"{tag}: running ({info['cells']} cells, end {info['end_s']} s), load {load0:.1f}", flush=True)
-    cmd = ["nice", "-n", "10", str(BIN / "fsi-launch"), str(scene), "--out", str(out), "--root", str(ROOT)]
+    cmd = ["nice", "-n", "10", str(BIN / "fsi-launch"), str(scene), "--out", str(out), "--root", str(ROOT), "--bin-dir", str(BIN)]
     status = "ok"
     with open(d / "log", "w") as log:
         try:
@@ -560,7 +560,7 @@ def report():
 
 
 def main():
-    global FORCE
+    global FORCE, BIN
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="coarse and short: D/h 10 and 20, end times cut")
     ap.add_argument("--cases", nargs="*", default=None, help="subset of: " + " ".join(CASES))
@@ -568,7 +568,10 @@ def main():
     ap.add_argument("--timeout", type=float, default=None, help="seconds per run (default 1800 quick, 6 h full)")
     ap.add_argument("--report", action="store_true", help="only rewrite docs/benchmarks.md")
     ap.add_argument("--force", action="store_true", help="rerun finished runs")
+    ap.add_argument("--bin-dir", default=None, help="the programs (default build/bin; a copy keeps long studies safe from rebuilds)")
     a = ap.parse_args()
+    if a.bin_dir:
+        BIN = Path(a.bin_dir).resolve()
     FORCE = a.force
     if not a.report:
         if not (BIN / "fsi-launch").exists():
