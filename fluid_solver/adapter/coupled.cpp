@@ -141,10 +141,12 @@ void add_surfaces(ibm::ImmersedBoundary& ib, const Surfaces& s, const std::strin
   }
 }
 
-std::array<double, 2> total_force(const std::vector<ibm::DeformableSurface*>& surfaces) {
+// Σ over the surfaces of F_l ΔV_l on the fluid (interface = false), or of F_l ΔV_l − dp_l/dt, whose
+// reaction is the structure's load (interface = true; the same without the enclosed fluid).
+std::array<double, 2> total_force(const std::vector<ibm::DeformableSurface*>& surfaces, bool interface = false) {
   std::array<double, 2> f{0, 0};
   for (auto* s : surfaces) {
-    auto t = s->total_interface_force_nd();
+    auto t = interface ? s->total_interface_force_nd() : s->total_force_on_fluid_nd();
     f[0] += t[0], f[1] += t[1];
   }
   return f;
@@ -581,12 +583,12 @@ void CoupledFluid::run_windows() {
     run_->write_step_output();  // the window is accepted: its frame and monitors show the converged iterate
     ++windows_done_;
     disp_start_ = disp_;  // the next window starts where this one ended
-    const auto F = total_force(surfaces_);
-    recent_force_[std::size_t(windows_done_ - 1) % kRing] = {F[0], F[1]};
+    const auto F = total_force(surfaces_), L = total_force(surfaces_, true);
+    recent_force_[std::size_t(windows_done_ - 1) % kRing] = {L[0], L[1]};
     const auto load = forcing_->ib().composite_load_nd();  // fixed bodies + the structure, on the body
     csv_->row({S.time() * T0, double(window), double(iteration + 1), force_unit_N_m * F[0], force_unit_N_m * F[1],
                ref.length_m * max_disp_, ref.velocity_m_s * forcing_->ib().slip_error(), load[0] * force_unit_N_m,
-               load[1] * force_unit_N_m, -force_unit_N_m * F[0], -force_unit_N_m * F[1]});  // the reaction on the structure, per metre of depth
+               load[1] * force_unit_N_m, -force_unit_N_m * L[0], -force_unit_N_m * L[1]});  // the load on the structure, per metre of depth
     if (policy_.due(p.window(), p.windows()) && p.coupling_ongoing()) save_checkpoint(p.window());
     output_s_ += io::since(t1);
   }
