@@ -6,6 +6,7 @@ add_library(fsi_structure
   src/pd_lps.cpp
   src/pd_linear_static.cpp
   src/pd_surface_tensor.cpp
+  src/pd_stability.cpp
   src/analytic.cpp
   src/elastic_fe.cpp)
 target_include_directories(fsi_structure PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -68,8 +68,11 @@ class BodyHooks {
   virtual void read_scene(const scene::Table&) {}                // [structure] tables of its own
   virtual void adjust(const scene::Table& st, RunConfig& cfg) = 0;  // before the model is built
   virtual void set_up(const scene::Table& st, PdModel& m, std::span<const int> constrained) = 0;
+  // The step derived when dt_s is omitted comes from stable_dt_s (the conservative bound); a
+  // scene's dt_s is refused beyond stability_limit_dt_s (the integrator's own limit).
   virtual double stable_dt_s(const PdModel& m) const { return m.stable_dt(); }
-  virtual std::string stable_dt_limit() const { return ""; }     // what bounds it (messages)
+  virtual double stability_limit_dt_s(const PdModel& m) const { return m.stable_dt_spectral(); }
+  virtual std::string stable_dt_limit() const { return "2/ω_max of the lattice"; }  // what bounds it (messages)
 
   // ---- restart (the checkpoint's records after the model's, in the body's own order) ----
   virtual LoopRecord restore(checkpoint::Reader& r, PdModel& m) = 0;

@@ -66,7 +66,8 @@ class CoupledBody {
       const auto constrained = setup::constrained_nodes(*model_, cfg_);
       hooks_->set_up(st, *model_, constrained);
       constrained_ = constrained;
-      dt_s_ = setup::structure_dt(cfg_, hooks_->stable_dt_s(*model_), hooks_->stable_dt_limit());
+      dt_s_ = setup::structure_dt(cfg_, hooks_->stable_dt_s(*model_), [&] { return hooks_->stability_limit_dt_s(*model_); },
+                                  hooks_->stable_dt_limit());
       setup::require_tip_watch(st, opt_.tip_watch, cfg_);
     } catch (...) {
       return fail_.set_up_failed(scene_path_);

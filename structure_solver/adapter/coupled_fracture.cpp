@@ -88,7 +88,8 @@ class FractureHooks final : public BodyHooks {
     if (fs_.contact) contact_.emplace(m, *fs_.contact);
   }
   double stable_dt_s(const PdModel& m) const override { return contact_ ? contact_->stable_dt(m) : m.stable_dt(); }
-  std::string stable_dt_limit() const override { return "bonds and contact springs"; }
+  double stability_limit_dt_s(const PdModel& m) const override { return contact_ ? contact_->stable_dt(m) : m.stable_dt_spectral(); }
+  std::string stable_dt_limit() const override { return contact_ ? "bonds and contact springs" : "2/ω_max of the lattice"; }
 
   // ---- checkpoint/restart (docs/reliability.md "Checkpoint/restart") ----
   // Besides the model's state (setup.hpp save_pd_state: displacements, velocities, accelerations,

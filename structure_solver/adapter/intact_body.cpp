@@ -186,6 +186,7 @@ class IntactBody final : public BodyHooks {
   void summarize(const PdModel& m, const RunConfig& cfg, nlohmann::json& sd, nlohmann::json& h) const override {
     sd["interface_nodes"] = iface_.size();
     sd["dt_stable_s"] = m.stable_dt();
+    sd["dt_spectral_s"] = m.stable_dt_spectral();  // the integrator's limit (pd_stability.cpp)
     sd["damping_kg_m3_s"] = cfg.pd.damping_kg_m3_s - c_a_;
     sd["fictitious_damping_kg_m3_s"] = c_a_;
     sd["fictitious_mass_kg_m3"] = rho_a_;

@@ -44,12 +44,15 @@ inline std::vector<int> constrained_nodes(const PdModel& model, const RunConfig&
   return constrained;
 }
 
-// The structure's step: the scene's dt_s, or derived from the stable step and the coupling window
-// (coupled_time_step: window / N, printed by make_participant); beyond the stable step refused unless force_dt.
-// `limit` names what bounds the stable step (in the message).
-inline double structure_dt(const RunConfig& cfg, double stable_s, const std::string& limit = "") {
+// The structure's step: the scene's dt_s, or derived from the stable step `stable_s` and the
+// coupling window (coupled_time_step: window / N, printed by make_participant); beyond the
+// stability limit (`limit_s()`, evaluated only when the step exceeds stable_s) refused unless
+// force_dt. `limit` names what bounds it (in the message).
+template <class Limit>
+double structure_dt(const RunConfig& cfg, double stable_s, Limit limit_s, const std::string& limit = "") {
   unsigned n = 0;
   const double dt_s = coupled_time_step(cfg, stable_s, n);
+  if (dt_s > stable_s) stable_s = std::max(stable_s, double(limit_s()));
   if (n > 0 && cfg.coupling_substeps > 0 && dt_s > stable_s && !cfg.force_dt)
     throw TimeStepRefused((cfg.substeps_where.empty() ? "" : cfg.substeps_where + ": ") + "coupling.substeps = " + std::to_string(n) + " gives the structure dt_s = window " + fmt(cfg.coupling_window_s) +
                           " s / " + std::to_string(n) + " = " + fmt(dt_s) + " s, beyond its stable time step " + fmt(stable_s) + " s" +

@@ -84,12 +84,14 @@ StructureRun::StructureRun(RunConfig cfg, std::filesystem::path out_dir, std::st
   auto& m = *model_;
 
   // Time step: the scene's, or a safety fraction of the stable bound; refuse one beyond the bound.
+  // (the default step keeps the conservative bound; a given dt_s may go up to the integrator's own
+  // limit 2/ω_max, pd_stability.cpp, computed only when dt_s is above the bound)
   const double stable = m.stable_dt();
   dt_ = cfg_.dt_s > 0 ? cfg_.dt_s : cfg_.dt_safety * stable;
-  if (!cfg_.static_solve && dt_ > stable && !cfg_.force_dt)
-    throw TimeStepRefused("structure.time.dt_s = " + fmt(dt_) + " s exceeds the stable time step " + fmt(stable) +
-                          " s (Silling-Askari bound " + fmt(m.stable_dt_silling_askari()) + " s, |xi|_min/sqrt(E/rho) = " +
-                          fmt(m.stable_dt_simple()) + " s): lower dt_s or set force_dt = true");
+  if (!cfg_.static_solve && dt_ > stable && !cfg_.force_dt && dt_ > m.stable_dt_spectral())
+    throw TimeStepRefused("structure.time.dt_s = " + fmt(dt_) + " s exceeds the stable time step " + fmt(m.stable_dt_spectral()) +
+                          " s (2/ω_max of the lattice; the Silling-Askari bound is " + fmt(m.stable_dt_silling_askari()) +
+                          " s, |xi|_min/sqrt(E/rho) = " + fmt(m.stable_dt_simple()) + " s): lower dt_s or set force_dt = true");
 
   std::filesystem::create_directories(out_);
   if (cfg_.frames > 0) pvd_ = io::PvdSeries(out_, name_);
@@ -124,6 +126,7 @@ StructureRun::StructureRun(RunConfig cfg, std::filesystem::path out_dir, std::st
   s["horizon_m"] = m.horizon_m();
   s["dt_stable_s"] = stable;
   s["dt_silling_askari_s"] = m.stable_dt_silling_askari();
+  if (dt_ > m.stable_dt()) s["dt_spectral_s"] = m.stable_dt_spectral();
   s["dt_simple_s"] = m.stable_dt_simple();
   s["dt_used_s"] = cfg_.static_solve ? 0.0 : dt_;
   s["bytes_per_bond"] = double(m.bytes_held()) / std::max<long long>(1, m.num_bonds());

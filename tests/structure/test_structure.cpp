@@ -1,6 +1,8 @@
 // Structure core: property tests of the PMB model, the integrators and the structure-only run.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -684,4 +686,65 @@ TEST(CoupledTimeStep, AGivenSubstepsOrDtIsKept) {
   const Derived given = derive(demo_without({"substeps"}));  // dt_s given: used as written
   EXPECT_EQ(given.substeps, 0u);
   EXPECT_EQ(given.dt_s, 2.5862068965517243e-05);
+}
+
+// ---- the explicit step's stability limit (pd_stability.cpp) -----------------------------------
+
+namespace {
+// Free vibration of a plate clamped along x = 0 from a rough initial field (every mode excited):
+// the largest |u| after `steps` steps of dt relative to the initial one.
+double growth(PdConfig c, double fraction, int steps) {
+  PdModel m(c);
+  std::vector<int> clamp;
+  for (int n = 0; n < m.num_nodes(); ++n)
+    if (m.ref_x(n) < 3.5e-3) clamp.push_back(n);
+  m.clamp(clamp);
+  m.set_stretch_limit(0);
+  m.set_displacement([](double x, double y, double& ux, double& uy) {
+    ux = 1e-9 * std::sin(1e5 * x + 3e4 * y), uy = 1e-9 * std::cos(7e4 * x - 2e4 * y);
+  });
+  const double dt = fraction * m.stable_dt_spectral();
+  auto max_u = [&] {
+    double u = 0;
+    for (int n = 0; n < m.num_nodes(); ++n) u = std::max({u, std::fabs(m.ux(n)), std::fabs(m.uy(n))});
+    return u;
+  };
+  const double u0 = max_u();
+  try {
+    for (int k = 0; k < steps; ++k) m.step(dt);
+  } catch (const std::exception&) {  // the blow-up check: the motion turned non-finite
+    return std::numeric_limits<double>::infinity();
+  }
+  return max_u() / u0;
+}
+}  // namespace
+
+TEST(Stability, SpectralLimitSeparatesBoundedFromGrowingMotion) {
+  // Just below the limit every mode stays bounded; just above, the highest one grows (×10³
+  // within 2000 steps): the limit is the integrator's, not a bound. For both integrators, PMB
+  // with the surface correction and the linear peridynamic solid.
+  for (Integrator integ : {Integrator::velocity_verlet, Integrator::rk3_low_storage}) {
+    for (bool lps : {false, true}) {
+      PdConfig c = plate_config(1e-3, 24, 8, Dimension::plane_strain);
+      c.integrator = integ;
+      if (lps) c.model = MaterialModel::lps, c.poisson_ratio = 0.3;
+      const std::string what = std::string(name_of(integ)) + (lps ? " lps" : " pmb");
+      EXPECT_LT(growth(c, 0.97, 3000), 20.0) << what;
+      EXPECT_GT(growth(c, 1.05, 2000), 1e3) << what;
+      // and it is well above the Silling–Askari / wave-speed bound the step used to be held to
+      EXPECT_GT(PdModel(c).stable_dt_spectral(), 1.3 * PdModel(c).stable_dt()) << what;
+    }
+  }
+}
+
+TEST(Stability, SpectralLimitLeavesTheModelUntouchedAndIsCached) {
+  PdModel m(plate_config(1e-3, 10, 6));
+  m.set_displacement([](double x, double, double& ux, double& uy) { ux = 1e-6 * x, uy = 0; });
+  const PdState before = m.save_state();
+  const double dt1 = m.stable_dt_spectral(), dt2 = m.stable_dt_spectral();
+  EXPECT_EQ(dt1, dt2);
+  const PdState after = m.save_state();
+  EXPECT_EQ(before.ux, after.ux);
+  EXPECT_EQ(before.vx, after.vx);
+  EXPECT_EQ(before.intact, after.intact);
 }

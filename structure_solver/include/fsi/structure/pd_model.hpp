@@ -148,6 +148,10 @@ class PdModel {
   double stable_dt_silling_askari() const;  // sqrt(2ρ / Σ_j c β ΔV_j/|ξ|), bulk node (Silling & Askari 2005)
   double stable_dt_simple() const;          // |ξ|_min / sqrt(E/ρ) (the document, §2)
   double stable_dt() const;                 // the smaller of the two
+  // The integrator's own limit, 2/ω_max (Verlet) or √3/ω_max (RK3), ω_max² the largest eigenvalue
+  // of the linearised K/ρ with the constraints, by power iteration (pd_stability.cpp; computed once,
+  // then cached). 1.7–2.8× stable_dt() on δ = 3Δx lattices: what a scene's dt_s is checked against.
+  double stable_dt_spectral() const;
   void step(double dt_s);                   // one step of the configured integrator
   double time_s() const { return time_; }
   long steps() const { return steps_; }
@@ -237,6 +241,8 @@ class PdModel {
   std::vector<double> adr_fprev_x_, adr_fprev_y_;
   std::vector<std::uint8_t> adr_fixed_x_, adr_fixed_y_;
   double lambda_ = 0;                 // fictitious density (Kilic & Madenci 2010, eq. 21)
+  mutable double spectral_lambda_ = 0;  // cached ω_max² of K/ρ (pd_stability.cpp), 0: not yet
+  double max_eigenvalue_per_density() const;
   std::vector<std::vector<double>> thread_fx_, thread_fy_;
   double c_ = 0, delta_ = 0, dV_ = 0, s0_ = 0;
   double time_ = 0;
