@@ -7,6 +7,7 @@
 #include <string>
 
 #include "fsi/structure/pd_model.hpp"
+#include "pd_bond.hpp"
 
 namespace fsi::structure {
 
@@ -89,17 +90,7 @@ long LpsKernel::family_sums(PdModel& M) {
       for (long g = s0; g < s1; ++g) {
         const double ex = X + uxj[g] - ux[g], ey = Y + uyj[g] - uy[g];
         const double r2 = ex * ex + ey * ey;
-        double mu_b;
-        if constexpr (Fracture) {
-          const std::uint8_t keep = mask[g] & std::uint8_t(r2 <= o.crit_r2);
-          mask[g] = keep;
-          mu_b = keep;
-        } else {
-          mu_b = mask[g];
-        }
-        const double q = mu_b != 0 ? r2 : L * L;
-        r2_max = std::max(r2_max, q);
-        r2_min = std::min(r2_min, q);
+        const double mu_b = bond_survives_and_track<Fracture>(mask[g], r2, o.crit_r2, L * L, r2_max, r2_min);
         const double b = mu_b * w, e = std::sqrt(r2) - L;
         // (ξ+η)⊗ξ and ξ⊗ξ are even in the bond's direction: the same on both ends
         const long i = g - s0;

@@ -1,4 +1,5 @@
 #include "fsi/structure/pd_model.hpp"
+#include "pd_bond.hpp"
 
 #include <io/io.hpp>
 
@@ -412,18 +413,8 @@ void PdModel::force_kernel_impl() {
           const double ex = o.xi_x + uxj[g] - ux[g];  // ξ + η
           const double ey = o.xi_y + uyj[g] - uy[g];
           const double r2 = ex * ex + ey * ey;
-          double mu_b;
-          if constexpr (Fracture) {
-            const std::uint8_t keep = m[g] & std::uint8_t(r2 <= o.crit_r2);
-            m[g] = keep;
-            mu_b = keep;
-          } else {
-            mu_b = m[g];
-          }
-          // blow-up check (set_stretch_limit): extreme bond lengths of the intact bonds
-          const double q = mu_b != 0 ? r2 : o.length * o.length;
-          r2_max = std::max(r2_max, q);
-          r2_min = std::min(r2_min, q);
+          // bond breaking, and the blow-up check's extreme bond lengths of the intact bonds
+          double mu_b = bond_survives_and_track<Fracture>(m[g], r2, o.crit_r2, o.length * o.length, r2_max, r2_min);
           if constexpr (Corrected) mu_b *= double(G[g]);
           // r2 > 0 for every pair, masked ones included (|ξ_o + η| = 0 would need η = −ξ_o exactly).
           const double f = mu_b * (o.coef_A - o.coef_B / std::sqrt(r2));
