@@ -110,7 +110,6 @@ namespace {
 class Constant final : public Acceleration {
  public:
   using Acceleration::Acceleration;
-  std::string_view name() const override { return "constant"; }
 
  protected:
   void do_iterate(ConstVectorRef x, ConstVectorRef x_tilde, VectorRef x_next) override {
@@ -125,7 +124,6 @@ class Constant final : public Acceleration {
 class Aitken final : public Acceleration {
  public:
   using Acceleration::Acceleration;
-  std::string_view name() const override { return "aitken"; }
 
  protected:
   void do_initialize() override {
@@ -160,17 +158,15 @@ class Aitken final : public Acceleration {
 
 }  // namespace
 
-std::unique_ptr<Acceleration> make_constant(const Options& o) { return std::make_unique<Constant>(o); }
-std::unique_ptr<Acceleration> make_aitken(const Options& o) { return std::make_unique<Aitken>(o); }
+constinit const BuiltinAcceleration constant{"constant", make_style<Constant>};
+constinit const BuiltinAcceleration aitken{"aitken", make_style<Aitken>};
 
 }  // namespace detail
 
 // ---- registry ----------------------------------------------------------------------------
 namespace {
 StyleRegistry<Factory>& registry() {
-  static StyleRegistry<Factory> r("acceleration", {{"constant", detail::make_constant},
-                                                   {"aitken", detail::make_aitken},
-                                                   {"iqn-ils", detail::make_iqn_ils}});
+  static StyleRegistry<Factory> r("acceleration", {detail::constant, detail::aitken, detail::iqn_ils});
   return r;
 }
 

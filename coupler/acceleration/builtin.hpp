@@ -1,11 +1,10 @@
-// Built-in accelerations; registered explicitly by the registry.
+// The built-in accelerations: each a Style defined in its own source (acceleration.cpp: constant,
+// aitken; iqn_ils.cpp), listed by the registry (acceleration.cpp).
 #pragma once
-#include <memory>
-
 #include "fsi/acceleration/acceleration.hpp"
+#include "fsi/styles.hpp"
 
 namespace fsi::acceleration::detail {
-std::unique_ptr<Acceleration> make_constant(const Options& options);
-std::unique_ptr<Acceleration> make_aitken(const Options& options);
-std::unique_ptr<Acceleration> make_iqn_ils(const Options& options);
+using BuiltinAcceleration = Style<Acceleration, Options>;
+extern const BuiltinAcceleration constant, aitken, iqn_ils;
 }  // namespace fsi::acceleration::detail

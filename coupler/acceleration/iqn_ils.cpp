@@ -26,7 +26,6 @@ namespace {
 class IqnIls final : public Acceleration {
  public:
   using Acceleration::Acceleration;
-  std::string_view name() const override { return "iqn-ils"; }
   Eigen::Index columns() const override { return qr_.cols(); }
 
  protected:
@@ -210,6 +209,6 @@ class IqnIls final : public Acceleration {
 
 }  // namespace
 
-std::unique_ptr<Acceleration> make_iqn_ils(const Options& o) { return std::make_unique<IqnIls>(o); }
+constinit const BuiltinAcceleration iqn_ils{"iqn-ils", make_style<IqnIls>};
 
 }  // namespace fsi::acceleration::detail

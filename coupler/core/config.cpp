@@ -2,6 +2,7 @@
 #include "core/scheme.hpp"
 
 #include "fsi/mapping/interface_mapping.hpp"
+#include <fsi/acceleration/acceleration.hpp>
 
 #include <filesystem>
 
@@ -120,14 +121,14 @@ CouplerConfig read_config(const scene::Table& t) {
       if (t.has(k)) t.fail(k, std::string("'") + k + "' is implemented for scheme = \"implicit-serial\" only; remove it");
   c.max_iterations = unsigned(t.integer_or("max_iterations", c.max_iterations, scene::Range::between(1, 1000)));
   c.checkpoint_every = unsigned(t.integer_or("checkpoint_every", 0, scene::Range::between(0, 1e9)));
-  if (auto a = t.sub_opt("acceleration")) {
-    c.acceleration = a->string_or("type", c.acceleration, {"constant", "aitken", "iqn-ils"});
-    c.relaxation = a->number_or("relaxation", c.relaxation, scene::Range{0.0, 1.0, true, false});
-    c.reused_windows = int(a->integer_or("reused_windows", c.reused_windows, scene::Range::between(0, 1000)));
-    c.max_columns = int(a->integer_or("max_columns", c.max_columns, scene::Range::between(1, 10000)));
-    c.filter = a->string_or("filter", c.filter, {"none", "QR1", "QR2"});
-    c.filter_limit = a->number_or("filter_limit", c.filter_limit, scene::Range::non_negative());
-    a->finish();
+  if (auto a = t.sub_opt("acceleration")) {  // read (and finished) by its library, the one owner of its keys
+    const acceleration::SceneSettings s = acceleration::read_scene(*a);
+    c.acceleration = s.type;
+    c.relaxation = s.options.relaxation;
+    c.reused_windows = s.options.reused_windows;
+    c.max_columns = s.options.max_columns;
+    c.filter = std::string(acceleration::to_string(s.options.filter));
+    c.filter_limit = s.options.filter_limit;
   }
   if (c.scheme == SchemeKind::ExplicitSerial || c.scheme == SchemeKind::ExplicitParallel)
     for (const char* k : {"tolerance", "velocity_tolerance_m_s", "extrapolation", "max_iterations", "acceleration"})

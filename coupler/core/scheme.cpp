@@ -47,18 +47,8 @@ static std::unique_ptr<acceleration::Acceleration> make_acceleration(const Impli
   return acceleration::make(o.acceleration, a);
 }
 
-struct ImplicitSerial::Impl {
-  std::unique_ptr<acceleration::Acceleration> accel;
-  Eigen::VectorXd x_in, x_next;  // the structure output given to the fluid this iteration
-  Eigen::VectorXd x_accepted;    // the last window's accepted x̃ (linear extrapolation)
-  bool initialized = false;
-  unsigned generation = 0;       // Exchange::interface_generation() the history belongs to
-};
-
-ImplicitSerial::ImplicitSerial(ImplicitOptions o) : opt_(std::move(o)), impl_(std::make_unique<Impl>()) {
-  impl_->accel = make_acceleration(opt_);
-}
-ImplicitSerial::~ImplicitSerial() = default;
+ImplicitScheme::ImplicitScheme(ImplicitOptions o) : opt_(std::move(o)), accel_(make_acceleration(opt_)) {}
+ImplicitScheme::~ImplicitScheme() = default;
 
 void ImplicitSerial::start(Exchange& x) {
   x.send(Side::Fluid, {.checkpoint = wire::Checkpoint::Write});  // window 0 from rest
@@ -91,48 +81,47 @@ static Eigen::VectorXd first_iterate(const Eigen::VectorXd& accepted, const Eige
 }
 
 WindowReport ImplicitSerial::run_window(unsigned, bool last, Exchange& x) {
-  Impl& m = *impl_;
   for (unsigned it = 0;; ++it) {
     x.receive(Side::Fluid);  // the fluid ran the window on x^i: marker forces
     x.send(Side::Structure, {.checkpoint = it == 0 ? wire::Checkpoint::Write : wire::Checkpoint::Read});
     x.receive(Side::Structure);  // x̃^i = H(x^i)
     const Eigen::VectorXd x_tilde = x.structure_output();
-    if (!m.initialized) {
-      m.accel->initialize(x_tilde.size());
-      m.x_in = Eigen::VectorXd::Zero(x_tilde.size());  // window 0 started from rest
-      m.initialized = true;
-      m.generation = x.interface_generation();
+    if (!initialized_) {
+      accel_->initialize(x_tilde.size());
+      x_in_ = Eigen::VectorXd::Zero(x_tilde.size());  // window 0 started from rest
+      initialized_ = true;
+      generation_ = x.interface_generation();
     }
-    if (x.interface_generation() != m.generation) {
+    if (x.interface_generation() != generation_) {
       // The structure re-meshed at the start of this window (fracture): x^i lives on the old
       // interface, so there is no residual; forget the secant history and repeat the window once
       // from x̃^i (plain substitution), the fluid then on the new interface too.
-      m.generation = x.interface_generation();
-      m.accel->initialize(x_tilde.size());
+      generation_ = x.interface_generation();
+      accel_->initialize(x_tilde.size());
       x.record_iteration(it, 1.0);
-      m.x_in = x_tilde;
+      x_in_ = x_tilde;
       x.send(Side::Fluid, {.checkpoint = wire::Checkpoint::Read});
       continue;
     }
-    const double r = displacement_residual(m.x_in, x_tilde);
+    const double r = displacement_residual(x_in_, x_tilde);
     x.record_iteration(it, r);
     const bool converged =
-        r < opt_.tolerance && (opt_.velocity_tolerance <= 0 || velocity_residual_rms(m.x_in, x_tilde) < opt_.velocity_tolerance);
+        r < opt_.tolerance && (opt_.velocity_tolerance <= 0 || velocity_residual_rms(x_in_, x_tilde) < opt_.velocity_tolerance);
     if (converged || it + 1 >= opt_.max_iterations) {
-      m.accel->end_window();
+      accel_->end_window();
       const bool linear = opt_.extrapolation == "linear";
-      m.x_in = first_iterate(x_tilde, m.x_accepted, linear);  // the next window starts from the accepted values
+      x_in_ = first_iterate(x_tilde, x_accepted_, linear);  // the next window starts from the accepted values
       if (linear) {
-        m.x_accepted = x_tilde;
-        if (!last) x.set_structure_output(m.x_in);
+        x_accepted_ = x_tilde;
+        if (!last) x.set_structure_output(x_in_);
       }
       x.send(Side::Fluid, {.checkpoint = last ? wire::Checkpoint::None : wire::Checkpoint::Write, .converged = true, .end = last});
       if (last) x.send(Side::Structure, {.end = true});
       return {it + 1, converged};
     }
-    m.x_next = m.accel->iterate(m.x_in, x_tilde);  // x^{i+1}
-    x.set_structure_output(m.x_next);
-    m.x_in = m.x_next;
+    x_next_ = accel_->iterate(x_in_, x_tilde);  // x^{i+1}
+    x.set_structure_output(x_next_);
+    x_in_ = x_next_;
     x.send(Side::Fluid, {.checkpoint = wire::Checkpoint::Read});  // repeat the window
   }
 }
@@ -140,29 +129,12 @@ WindowReport ImplicitSerial::run_window(unsigned, bool last, Exchange& x) {
 void ImplicitSerial::resume(const Eigen::VectorXd& x) {
   // the next window starts from the accepted values of the last one (as after end_window());
   // restore_state() then brings back the acceleration's history
-  impl_->accel->initialize(x.size());
-  impl_->x_in = x;
-  impl_->initialized = true;
+  accel_->initialize(x.size());
+  x_in_ = x;
+  initialized_ = true;
 }
 
 // ---- implicit parallel ---------------------------------------------------------------------
-struct ImplicitParallel::Impl {
-  std::unique_ptr<acceleration::Acceleration> accel;
-  Eigen::VectorXd x_in, x_tilde, x_next, weights;  // x = [F; d; v]
-  Eigen::Index nf = 0, ns = 0;                      // lengths of F and of [d; v]
-  std::array<double, 2> block_weight{1.0, 1.0};
-  bool initialized = false;
-  unsigned generation = 0;        // Exchange::interface_generation() the history belongs to
-  bool generation_known = false;  // false after restoring a state that predates the field
-};
-
-ImplicitParallel::ImplicitParallel(ImplicitOptions o) : opt_(std::move(o)), impl_(std::make_unique<Impl>()) {
-  impl_->accel = make_acceleration(opt_);
-}
-ImplicitParallel::~ImplicitParallel() = default;
-
-std::array<double, 2> ImplicitParallel::block_weights() const { return impl_->block_weight; }
-
 void ImplicitParallel::start(Exchange& x) {
   // window 0 from rest: the fluid sees zero motion, the structure zero load
   x.send(Side::Fluid, {.checkpoint = wire::Checkpoint::Write});
@@ -176,75 +148,74 @@ static double block_residual(const Eigen::VectorXd& in, const Eigen::VectorXd& o
 }
 
 WindowReport ImplicitParallel::run_window(unsigned, bool last, Exchange& x) {
-  Impl& m = *impl_;
   for (unsigned it = 0;; ++it) {
     x.receive(Side::Fluid);      // F̃^i = Fluid(d^i)     both ran the window concurrently
     x.receive(Side::Structure);  // s̃^i = Structure(F^i)
     const Eigen::VectorXd f = x.fluid_output(), s = x.structure_output();
-    if (!m.initialized) {
-      m.nf = f.size(), m.ns = s.size();
-      m.accel->initialize(m.nf + m.ns);
-      m.x_in = Eigen::VectorXd::Zero(m.nf + m.ns);  // window 0 started from rest
-      m.weights = Eigen::VectorXd::Ones(m.nf + m.ns);
-      m.initialized = true;
-      m.generation = x.interface_generation(), m.generation_known = true;
+    if (!initialized_) {
+      nf_ = f.size(), ns_ = s.size();
+      accel_->initialize(nf_ + ns_);
+      x_in_ = Eigen::VectorXd::Zero(nf_ + ns_);  // window 0 started from rest
+      weights_ = Eigen::VectorXd::Ones(nf_ + ns_);
+      initialized_ = true;
+      generation_ = x.interface_generation(), generation_known_ = true;
     }
-    if (!m.generation_known) m.generation = x.interface_generation(), m.generation_known = true;
+    if (!generation_known_) generation_ = x.interface_generation(), generation_known_ = true;
     // A participant re-meshed (fracture: the structure announced a new interface, the fluid
     // re-placed its markers on it): x^i and the secant history live on the old interfaces, and
     // the lengths of F and [d; v] may have changed. Forget the history and repeat the window once
     // from the new outputs (plain substitution), as the serial scheme does.
-    const bool remeshed = f.size() != m.nf || s.size() != m.ns || x.interface_generation() != m.generation;
+    const bool remeshed = f.size() != nf_ || s.size() != ns_ || x.interface_generation() != generation_;
     if (remeshed) {
-      m.generation = x.interface_generation();
-      m.nf = f.size(), m.ns = s.size();
-      m.accel->initialize(m.nf + m.ns);
-      m.weights = Eigen::VectorXd::Ones(m.nf + m.ns);
-      m.block_weight = {1.0, 1.0};
+      generation_ = x.interface_generation();
+      nf_ = f.size(), ns_ = s.size();
+      accel_->initialize(nf_ + ns_);
+      weights_ = Eigen::VectorXd::Ones(nf_ + ns_);
+      block_weight_ = {1.0, 1.0};
     }
-    m.x_tilde.resize(m.nf + m.ns);
-    m.x_tilde << f, s;
-    const Eigen::Index nd = m.ns / 2;  // s = [d; v]
+    x_tilde_.resize(nf_ + ns_);
+    x_tilde_ << f, s;
+    const Eigen::Index nd = ns_ / 2;  // s = [d; v]
     if (it == 0 || remeshed) {
       // preCICE's value preconditioner: D_b = 1/rms(x̃_b) for b = F and s = [d; v], at a window's
       // first iteration (within s the serial scheme's unweighted [d; v] is kept); a block that is
       // still zero (the structure's output in window 0) keeps its weight
-      const Eigen::Index first[2] = {0, m.nf}, len[2] = {m.nf, m.ns};
+      const Eigen::Index first[2] = {0, nf_}, len[2] = {nf_, ns_};
       bool changed = false;
       for (int b = 0; b < 2; ++b) {
-        const double rms = m.x_tilde.segment(first[b], len[b]).norm() / std::sqrt(double(len[b]));
+        const double rms = x_tilde_.segment(first[b], len[b]).norm() / std::sqrt(double(len[b]));
         if (rms > 0 && std::isfinite(rms)) {
-          changed |= 1.0 / rms != m.block_weight[b];
-          m.block_weight[b] = 1.0 / rms;
+          changed |= 1.0 / rms != block_weight_[b];
+          block_weight_[b] = 1.0 / rms;
         }
-        m.weights.segment(first[b], len[b]).setConstant(m.block_weight[b]);
+        weights_.segment(first[b], len[b]).setConstant(block_weight_[b]);
       }
-      if (changed || remeshed) m.accel->set_weights(m.weights);
+      if (changed || remeshed) accel_->set_weights(weights_);
     }
     if (remeshed) {
       x.record_iteration(it, 1.0);  // no residual across two interfaces
-      m.x_in = m.x_tilde;
+      x_in_ = x_tilde_;
       x.send(Side::Fluid, {.checkpoint = wire::Checkpoint::Read});
       x.send(Side::Structure, {.checkpoint = wire::Checkpoint::Read});
       continue;
     }
-    const double r_f = block_residual(m.x_in, m.x_tilde, 0, m.nf), r_d = block_residual(m.x_in, m.x_tilde, m.nf, nd);
+    const double r_f = block_residual(x_in_, x_tilde_, 0, nf_), r_d = block_residual(x_in_, x_tilde_, nf_, nd);
     const double r = std::max(r_f, r_d);
     x.record_iteration(it, r);
     const bool converged = r < opt_.tolerance;
     if (converged || it + 1 >= opt_.max_iterations) {
-      m.accel->end_window();
-      m.x_in = m.x_tilde;  // the next window starts from the accepted values (both sides)
+      accel_->end_window();
+      x_in_ = x_tilde_;  // the next window starts from the accepted values (both sides)
       const auto ck = last ? wire::Checkpoint::None : wire::Checkpoint::Write;
       x.send(Side::Fluid, {.checkpoint = ck, .converged = true, .end = last});
       x.send(Side::Structure, {.checkpoint = ck, .converged = true, .end = last});
       return {it + 1, converged};
     }
-    m.x_next.resize(m.nf + m.ns);
-    m.accel->iterate(m.x_in, m.x_tilde, m.x_next);  // x^{i+1} = [F^{i+1}; s^{i+1}]
-    x.set_fluid_output(m.x_next.head(m.nf));
-    x.set_structure_output(m.x_next.tail(m.ns));
-    m.x_in = m.x_next;
+    x_next_.resize(nf_ + ns_);
+    accel_->iterate(x_in_, x_tilde_, x_next_);  // x^{i+1} = [F^{i+1}; s^{i+1}]
+    x.set_fluid_output(x_next_.head(nf_));
+    x.set_structure_output(x_next_.tail(ns_));
+    x_in_ = x_next_;
     x.send(Side::Fluid, {.checkpoint = wire::Checkpoint::Read});  // both repeat the window
     x.send(Side::Structure, {.checkpoint = wire::Checkpoint::Read});
   }
@@ -283,58 +254,59 @@ namespace {
 Eigen::VectorXd as_vector(const std::vector<double>& v) { return Eigen::Map<const Eigen::VectorXd>(v.data(), Eigen::Index(v.size())); }
 }  // namespace
 
-void ImplicitSerial::save_state(acceleration::State& s) const {
-  const Impl& m = *impl_;
-  if (!m.initialized) return;  // before the first window's end: nothing is carried
-  s.put("implicit-serial.x_in", m.x_in);
-  s.put("implicit-serial.generation", double(m.generation));
-  if (opt_.extrapolation == "linear") s.put("implicit-serial.x_accepted", m.x_accepted);
-  m.accel->save(s);
+// The scheme's values, then the acceleration's history; nothing before the first window's end.
+void ImplicitScheme::save_state(acceleration::State& s) const {
+  if (!initialized_) return;
+  save_values(s);
+  accel_->save(s);
 }
 
-void ImplicitSerial::restore_state(acceleration::State& s) {
-  Impl& m = *impl_;
-  if (s.at_end()) refuse_state("holds no implicit-serial state (the interface values and acceleration history)");
+void ImplicitScheme::restore_state(acceleration::State& s) {
+  if (s.at_end())
+    refuse_state(std::string("holds no ") + scheme_name(kind()) + " state (the interface values and acceleration history)");
+  accel_->initialize(restore_values(s));
+  accel_->restore(s);
+  initialized_ = true;
+}
+
+void ImplicitSerial::save_values(acceleration::State& s) const {
+  s.put("implicit-serial.x_in", x_in_);
+  s.put("implicit-serial.generation", double(generation_));
+  if (opt_.extrapolation == "linear") s.put("implicit-serial.x_accepted", x_accepted_);
+}
+
+Eigen::Index ImplicitSerial::restore_values(acceleration::State& s) {
   const auto x = s.take("implicit-serial.x_in");
-  if (m.initialized && x.size() != std::size_t(m.x_in.size()))
+  if (initialized_ && x.size() != std::size_t(x_in_.size()))
     refuse_state("'implicit-serial.x_in' holds " + std::to_string(x.size()) + " values, this run's interface needs " +
-                 std::to_string(m.x_in.size()));
+                 std::to_string(x_in_.size()));
   if (x.empty()) refuse_state("'implicit-serial.x_in' is empty");
-  m.x_in = as_vector(x);
-  m.generation = unsigned(s.take_integer("implicit-serial.generation"));
-  if (s.peek_key() && *s.peek_key() == "implicit-serial.x_accepted") m.x_accepted = as_vector(s.take("implicit-serial.x_accepted"));
-  m.accel->initialize(m.x_in.size());
-  m.accel->restore(s);
-  m.initialized = true;
+  x_in_ = as_vector(x);
+  generation_ = unsigned(s.take_integer("implicit-serial.generation"));
+  if (s.peek_key() && *s.peek_key() == "implicit-serial.x_accepted") x_accepted_ = as_vector(s.take("implicit-serial.x_accepted"));
+  return x_in_.size();
 }
 
-void ImplicitParallel::save_state(acceleration::State& s) const {
-  const Impl& m = *impl_;
-  if (!m.initialized) return;
-  s.put("implicit-parallel.sizes", std::vector<double>{double(m.nf), double(m.ns)});
-  s.put("implicit-parallel.x_in", m.x_in);
-  s.put("implicit-parallel.weights", m.weights);
-  s.put("implicit-parallel.block_weights", std::vector<double>{m.block_weight[0], m.block_weight[1]});
-  s.put("implicit-parallel.generation", double(m.generation));
-  m.accel->save(s);
+void ImplicitParallel::save_values(acceleration::State& s) const {
+  s.put("implicit-parallel.sizes", std::vector<double>{double(nf_), double(ns_)});
+  s.put("implicit-parallel.x_in", x_in_);
+  s.put("implicit-parallel.weights", weights_);
+  s.put("implicit-parallel.block_weights", std::vector<double>{block_weight_[0], block_weight_[1]});
+  s.put("implicit-parallel.generation", double(generation_));
 }
 
-void ImplicitParallel::restore_state(acceleration::State& s) {
-  Impl& m = *impl_;
-  if (s.at_end()) refuse_state("holds no implicit-parallel state (the interface values and acceleration history)");
+Eigen::Index ImplicitParallel::restore_values(acceleration::State& s) {
   const auto sizes = s.take("implicit-parallel.sizes", 2);
-  m.nf = Eigen::Index(sizes[0]), m.ns = Eigen::Index(sizes[1]);
-  if (m.nf <= 0 || m.ns <= 0 || m.ns % 4 != 0) refuse_state("'implicit-parallel.sizes' are not interface sizes");
-  m.x_in = as_vector(s.take("implicit-parallel.x_in", std::size_t(m.nf + m.ns)));
-  m.weights = as_vector(s.take("implicit-parallel.weights", std::size_t(m.nf + m.ns)));
+  nf_ = Eigen::Index(sizes[0]), ns_ = Eigen::Index(sizes[1]);
+  if (nf_ <= 0 || ns_ <= 0 || ns_ % 4 != 0) refuse_state("'implicit-parallel.sizes' are not interface sizes");
+  x_in_ = as_vector(s.take("implicit-parallel.x_in", std::size_t(nf_ + ns_)));
+  weights_ = as_vector(s.take("implicit-parallel.weights", std::size_t(nf_ + ns_)));
   const auto bw = s.take("implicit-parallel.block_weights", 2);
-  m.block_weight = {bw[0], bw[1]};
+  block_weight_ = {bw[0], bw[1]};
   // absent from checkpoints written before it existed: then adopt the run's generation
-  m.generation_known = s.peek_key() && *s.peek_key() == "implicit-parallel.generation";
-  m.generation = m.generation_known ? unsigned(s.take_integer("implicit-parallel.generation")) : 0;
-  m.accel->initialize(m.nf + m.ns);
-  m.accel->restore(s);
-  m.initialized = true;
+  generation_known_ = s.peek_key() && *s.peek_key() == "implicit-parallel.generation";
+  generation_ = generation_known_ ? unsigned(s.take_integer("implicit-parallel.generation")) : 0;
+  return nf_ + ns_;
 }
 
 }  // namespace fsi::coupler

@@ -16,10 +16,12 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace fsi::acceleration {
-class State;  // <fsi/acceleration/state.hpp>
+class Acceleration;  // <fsi/acceleration/acceleration.hpp>
+class State;         // <fsi/acceleration/state.hpp>
 }
 
 namespace fsi::coupler {
@@ -115,21 +117,41 @@ struct ImplicitOptions {
   double filter_limit = 1e-2;
 };
 
-class ImplicitSerial final : public CouplingScheme {
+// What the two implicit schemes share: the options, the scene's acceleration, the interface
+// generation its history belongs to, and the checkpoint of what a scheme carries from window to
+// window (save_state/restore_state: the scheme's values, then the acceleration's history).
+class ImplicitScheme : public CouplingScheme {
  public:
-  explicit ImplicitSerial(ImplicitOptions o);
-  ~ImplicitSerial() override;
+  ~ImplicitScheme() override;
+  void save_state(acceleration::State& s) const final;
+  void restore_state(acceleration::State& s) final;
+
+ protected:
+  explicit ImplicitScheme(ImplicitOptions o);  // makes the [coupling.acceleration] choice
+  // The scheme's own carried values (keys "<scheme name>.*"); restore_values() returns the
+  // length of the accelerated vector x.
+  virtual void save_values(acceleration::State& s) const = 0;
+  virtual Eigen::Index restore_values(acceleration::State& s) = 0;
+
+  ImplicitOptions opt_;
+  std::unique_ptr<acceleration::Acceleration> accel_;
+  bool initialized_ = false;  // after the first window's first output, or a restore
+  unsigned generation_ = 0;   // Exchange::interface_generation() the history belongs to
+};
+
+class ImplicitSerial final : public ImplicitScheme {
+ public:
+  explicit ImplicitSerial(ImplicitOptions o) : ImplicitScheme(std::move(o)) {}
   SchemeKind kind() const override { return SchemeKind::ImplicitSerial; }
   void start(Exchange& x) override;
   WindowReport run_window(unsigned window, bool last, Exchange& x) override;
   void resume(const Eigen::VectorXd& structure_output) override;
-  void save_state(acceleration::State& s) const override;
-  void restore_state(acceleration::State& s) override;
 
  private:
-  ImplicitOptions opt_;
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  void save_values(acceleration::State& s) const override;
+  Eigen::Index restore_values(acceleration::State& s) override;
+  Eigen::VectorXd x_in_, x_next_;  // the structure output given to the fluid this iteration
+  Eigen::VectorXd x_accepted_;     // the last window's accepted x̃ (linear extrapolation)
 };
 
 // Implicit parallel (preCICE's parallel-implicit, its recommended scheme for FSI: Mehl, Uekermann,
@@ -146,22 +168,22 @@ class ImplicitSerial final : public CouplingScheme {
 // residuals in ‖D r‖ with block weights D = 1/rms(x̃_b) for b = F and s = [d; v], taken at the
 // first iteration of each window (preCICE's "value" preconditioner); IQN re-factors its kept
 // columns when they change.
-class ImplicitParallel final : public CouplingScheme {
+class ImplicitParallel final : public ImplicitScheme {
  public:
-  explicit ImplicitParallel(ImplicitOptions o);
-  ~ImplicitParallel() override;
+  explicit ImplicitParallel(ImplicitOptions o) : ImplicitScheme(std::move(o)) {}
+  // The block weights in use (1/rms of F and of [d; v]), for tests and the log.
+  std::array<double, 2> block_weights() const { return block_weight_; }
   SchemeKind kind() const override { return SchemeKind::ImplicitParallel; }
   void start(Exchange& x) override;
   WindowReport run_window(unsigned window, bool last, Exchange& x) override;
-  // The block weights in use (1/rms of F and of [d; v]), for tests and the log.
-  std::array<double, 2> block_weights() const;
-  void save_state(acceleration::State& s) const override;
-  void restore_state(acceleration::State& s) override;
 
  private:
-  ImplicitOptions opt_;
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  void save_values(acceleration::State& s) const override;
+  Eigen::Index restore_values(acceleration::State& s) override;
+  Eigen::VectorXd x_in_, x_tilde_, x_next_, weights_;  // x = [F; d; v]
+  Eigen::Index nf_ = 0, ns_ = 0;                        // lengths of F and of [d; v]
+  std::array<double, 2> block_weight_{1.0, 1.0};
+  bool generation_known_ = false;  // false after restoring a state that predates the field
 };
 
 // The registered schemes by name (scheme.cpp, fsi::StyleRegistry); throws naming the choices.

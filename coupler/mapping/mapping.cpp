@@ -3,6 +3,7 @@
 #include <string>
 
 #include "builtin.hpp"
+#include "fsi/mapping/kdtree.hpp"
 #include "fsi/mapping/mapping.hpp"
 #include "fsi/styles.hpp"
 
@@ -46,7 +47,7 @@ std::string_view to_string(Constraint c) {
   return c == Constraint::consistent ? "consistent" : "conservative";
 }
 
-Mapping::Mapping(Options options) : options_(options) {}
+Mapping::Mapping(std::string_view name, Options options) : name_(name), options_(options) {}
 
 void Mapping::compute(ConstVec2Ref from_points, ConstVec2Ref to_points) {
   const std::string who(name());
@@ -57,8 +58,9 @@ void Mapping::compute(ConstVec2Ref from_points, ConstVec2Ref to_points) {
   require_finite(to_points, "to_points", who);
   op_.reset();
   // Consistent: interpolate from -> to. Conservative: transpose of the interpolation to -> from.
-  op_ = options_.constraint == Constraint::consistent ? build(from_points, to_points)
-                                                       : build(to_points, from_points);
+  const bool consistent = options_.constraint == Constraint::consistent;
+  const ConstVec2Ref source = consistent ? from_points : to_points, target = consistent ? to_points : from_points;
+  op_ = build(source, KdTree(source), target);
   n_from_ = from_points.rows();
   n_to_ = to_points.rows();
 }
@@ -95,9 +97,7 @@ Vec2Array Mapping::map(ConstVec2Ref from_values) const {
 // ---- registry ----------------------------------------------------------------------------
 namespace {
 StyleRegistry<Factory>& registry() {
-  static StyleRegistry<Factory> r("mapping", {{"nearest-neighbor", detail::make_nearest_neighbor},
-                                              {"nearest-projection", detail::make_nearest_projection},
-                                              {"rbf", detail::make_rbf}});
+  static StyleRegistry<Factory> r("mapping", {detail::nearest_neighbor, detail::nearest_projection, detail::rbf});
   return r;
 }
 }  // namespace

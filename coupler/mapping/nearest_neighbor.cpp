@@ -30,11 +30,9 @@ class NearestInterpolant final : public Interpolant {
 class NearestNeighbor final : public Mapping {
  public:
   using Mapping::Mapping;
-  std::string_view name() const override { return "nearest-neighbor"; }
 
  protected:
-  std::unique_ptr<Interpolant> build(ConstVec2Ref source, ConstVec2Ref target) const override {
-    const KdTree tree(source);
+  std::unique_ptr<Interpolant> build(ConstVec2Ref source, const KdTree& tree, ConstVec2Ref target) const override {
     std::vector<Eigen::Index> nearest(static_cast<std::size_t>(target.rows()));
     for (Eigen::Index t = 0; t < target.rows(); ++t)
       nearest[static_cast<std::size_t>(t)] = tree.nearest(target(t, 0), target(t, 1));
@@ -44,8 +42,6 @@ class NearestNeighbor final : public Mapping {
 
 }  // namespace
 
-std::unique_ptr<Mapping> make_nearest_neighbor(const Options& options) {
-  return std::make_unique<NearestNeighbor>(options);
-}
+constinit const BuiltinMapping nearest_neighbor{"nearest-neighbor", make_style<NearestNeighbor>};
 
 }  // namespace fsi::mapping::detail

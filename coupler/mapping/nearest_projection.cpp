@@ -19,11 +19,9 @@ namespace {
 class NearestProjection final : public Mapping {
  public:
   using Mapping::Mapping;
-  std::string_view name() const override { return "nearest-projection"; }
 
  protected:
-  std::unique_ptr<Interpolant> build(ConstVec2Ref source, ConstVec2Ref target) const override {
-    const KdTree tree(source);
+  std::unique_ptr<Interpolant> build(ConstVec2Ref source, const KdTree& tree, ConstVec2Ref target) const override {
     std::vector<Eigen::Triplet<double>> w;
     w.reserve(static_cast<std::size_t>(2 * target.rows()));
     for (Eigen::Index i = 0; i < target.rows(); ++i) {
@@ -51,8 +49,6 @@ class NearestProjection final : public Mapping {
 
 }  // namespace
 
-std::unique_ptr<Mapping> make_nearest_projection(const Options& options) {
-  return std::make_unique<NearestProjection>(options);
-}
+constinit const BuiltinMapping nearest_projection{"nearest-projection", make_style<NearestProjection>};
 
 }  // namespace fsi::mapping::detail

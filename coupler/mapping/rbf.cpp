@@ -72,12 +72,10 @@ class RbfInterpolant final : public Interpolant {
 class Rbf final : public Mapping {
  public:
   using Mapping::Mapping;
-  std::string_view name() const override { return "rbf"; }
 
  protected:
-  std::unique_ptr<Interpolant> build(ConstVec2Ref source, ConstVec2Ref target) const override {
+  std::unique_ptr<Interpolant> build(ConstVec2Ref source, const KdTree& tree, ConstVec2Ref target) const override {
     const Eigen::Index ns = source.rows(), nt = target.rows();
-    const KdTree tree(source);
 
     // Support radius: given, or support_factor × the largest nearest-neighbour spacing.
     double h_max = 0.0;
@@ -152,6 +150,6 @@ class Rbf final : public Mapping {
 
 }  // namespace
 
-std::unique_ptr<Mapping> make_rbf(const Options& options) { return std::make_unique<Rbf>(options); }
+constinit const BuiltinMapping rbf{"rbf", make_style<Rbf>};
 
 }  // namespace fsi::mapping::detail

@@ -1,11 +1,13 @@
 // Variants registered by name and chosen from the scene, in the manner of LAMMPS styles: one
-// registry per kind of thing (mapping, acceleration, ...), holding a factory per name. The
-// built-in styles are given at construction; a user library adds its own with add() before the
-// scene is read. Thread-safe; lookups of an unknown name throw naming every accepted one.
+// registry per kind of thing (mapping, acceleration, coupling scheme), holding a factory per
+// name. The built-in styles are given at construction, each as the `Style` its own source file
+// defines; a user library adds its own with add() before the scene is read. Thread-safe; lookups
+// of an unknown name throw naming every accepted one.
 #pragma once
 #include <functional>
 #include <initializer_list>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -15,12 +17,35 @@
 
 namespace fsi {
 
+// A built-in style as its own source file defines it (as a LAMMPS style is declared in its own
+// file): the name a scene chooses it by and how to make one from that name and the concept's
+// options. A name and a function pointer, constant-initialised, so that the concept's registry
+// can list it whenever it is first made, whatever the order of the static initialisers.
+template <class Product, class Options>
+struct Style {
+  std::string_view name;
+  std::unique_ptr<Product> (*make)(std::string_view name, const Options& options);
+};
+
+// Style::make of a style class S whose base takes (name, options), as fsi::mapping::Mapping and
+// fsi::acceleration::Acceleration do: `constinit const MyStyle rbf{"rbf", make_style<Rbf>};`.
+template <class S, class Product, class Options>
+std::unique_ptr<Product> make_style(std::string_view name, const Options& options) {
+  return std::make_unique<S>(name, options);
+}
+
 template <class Factory>
 class StyleRegistry {
  public:
   // `kind` names the registry in messages ("mapping", "acceleration").
   StyleRegistry(std::string kind, std::initializer_list<std::pair<const std::string, Factory>> builtin)
       : kind_(std::move(kind)), factories_(builtin) {}
+  // A concept's built-in styles, each registered under its Style's name.
+  template <class Product, class Options>
+  StyleRegistry(std::string kind, std::initializer_list<Style<Product, Options>> builtin) : kind_(std::move(kind)) {
+    for (const Style<Product, Options>& s : builtin)
+      factories_.emplace(std::string(s.name), [s](const Options& o) { return s.make(s.name, o); });
+  }
 
   // Adds a style; throws std::invalid_argument if the factory is empty or the name is taken.
   void add(const std::string& name, Factory factory) {

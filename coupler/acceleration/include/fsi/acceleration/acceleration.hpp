@@ -56,14 +56,17 @@ struct Options {
   double filter_limit = 1e-2;  // preCICE's <filter limit=...>
 };
 
+// What every method shares (preCICE's BaseQNAcceleration): its name and options, the input
+// checks, the weights, the iteration count and the checkpoint frame. A method only states its
+// do_* steps; it is registered by a Style entry in its own file (builtin.hpp), which names it.
 class Acceleration {
  public:
-  explicit Acceleration(Options options) : options_(options) {}
+  Acceleration(std::string_view name, Options options) : name_(name), options_(options) {}
   virtual ~Acceleration() = default;
   Acceleration(const Acceleration&) = delete;
   Acceleration& operator=(const Acceleration&) = delete;
 
-  virtual std::string_view name() const = 0;
+  std::string_view name() const { return name_; }
   const Options& options() const { return options_; }
 
   // Sizes the workspace for an interface vector of n unknowns; forgets all history.
@@ -109,6 +112,7 @@ class Acceleration {
   virtual void do_save(State&) const {}  // the method's own history (state.cpp)
   virtual void do_restore(State&) {}
 
+  std::string name_;
   Options options_;
   Eigen::Index n_ = 0;
   int iteration_ = 0;  // iterations done in this window before the current call
@@ -129,12 +133,13 @@ std::vector<std::string> names();  // "aitken", "constant", "iqn-ils"
 // An acceleration's settings from a scene table (the coupler decides where it lives, e.g.
 // [coupling.acceleration]); from_scene.cpp. Keys, all optional:
 //   type           = "iqn-ils" | "aitken" | "constant" | any registered name   ("iqn-ils")
-//   relaxation     = 0.5    # constant: ω; aitken: initial ω; iqn-ils: first-iteration ω
+//   relaxation     = 0.5    # constant: ω; aitken: initial ω; iqn-ils: first-iteration ω; in (0, 1]
 //   reused_windows = 8      # iqn-ils
 //   max_columns    = 100    # iqn-ils
 //   filter         = "QR2"  # iqn-ils: "none" | "QR1" | "QR2"
-//   filter_limit   = 1e-2   # iqn-ils
-// Calls table.finish() (unknown keys are refused).
+//   filter_limit   = 1e-2   # iqn-ils; in [0, 1)
+// Calls table.finish() (unknown keys are refused). The coupler's [coupling.acceleration] is read
+// here (coupler/core/config.cpp calls it).
 struct SceneSettings {
   std::string type = "iqn-ils";
   Options options;

@@ -38,6 +38,8 @@ class Table;
 
 namespace fsi::mapping {
 
+class KdTree;  // kdtree.hpp
+
 // N rows of {x, y}; row-major so the memory is exactly N Vec2 structs.
 using Vec2Array = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
 using ConstVec2Ref = Eigen::Ref<const Vec2Array>;
@@ -75,14 +77,18 @@ class Interpolant {
   virtual void apply_transpose(ConstVec2Ref target_values, Vec2Ref source_values) const = 0;
 };
 
+// What every style shares: its name and options, the checks, the constraint (which side the
+// interpolation runs from, and the transpose) and the k-d tree of the interpolation's source
+// points. A style only states how it builds its interpolation (build()); it is registered by a
+// Style entry in its own file (builtin.hpp), which gives it its name.
 class Mapping {
  public:
-  explicit Mapping(Options options);
+  Mapping(std::string_view name, Options options);
   virtual ~Mapping() = default;
   Mapping(const Mapping&) = delete;
   Mapping& operator=(const Mapping&) = delete;
 
-  virtual std::string_view name() const = 0;
+  std::string_view name() const { return name_; }
   const Options& options() const { return options_; }
   Constraint constraint() const { return options_.constraint; }
 
@@ -101,10 +107,11 @@ class Mapping {
   Vec2Array map(ConstVec2Ref from_values) const;
 
  protected:
-  // The consistent interpolation from `source` to `target`, for this implementation.
-  virtual std::unique_ptr<Interpolant> build(ConstVec2Ref source, ConstVec2Ref target) const = 0;
+  // The consistent interpolation from `source` (searched through `source_tree`) to `target`.
+  virtual std::unique_ptr<Interpolant> build(ConstVec2Ref source, const KdTree& source_tree, ConstVec2Ref target) const = 0;
 
  private:
+  std::string name_;
   Options options_;
   std::unique_ptr<Interpolant> op_;
   Eigen::Index n_from_ = 0, n_to_ = 0;
