@@ -107,6 +107,11 @@ const BadScene cases[] = {
      "substeps = 58 ", "substeps = 10 "},
     {"structure_interface_unknown", "flap_re125_c1e5", "interface = \"body_surface\"", "interface = \"outline\"",
      "structure.coupling.interface", true},
+    // [coupling.acceleration] has one reader (fsi::acceleration::read_scene): its limits, at --check
+    {"coupling_acceleration_relaxation_above_1", "flap_re125_c1e5", "relaxation = 0.1 ", "relaxation = 1.5 ",
+     "coupling.acceleration.relaxation", true},
+    {"coupling_acceleration_filter_limit_1", "flap_re125_c1e5", "filter_limit = 1.0e-2", "filter_limit = 1.0",
+     "coupling.acceleration.filter_limit", true},
     {"beam_gravity_string", "turek_hron/csm1_beam", "gravity_m_s2 = [0.0, -2.0]", "gravity_m_s2 = \"down\"", "structure.gravity_m_s2", true},
     // syntax
     {"toml_syntax_error", "cylinder_re40", "re = 160.0", "re = = 160.0", "", false},
