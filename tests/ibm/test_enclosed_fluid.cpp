@@ -83,8 +83,8 @@ TEST(EnclosedFluid, RigidRotationCarriesNoNetMomentumAndOppositeMarkersCancel) {
   EXPECT_LT(std::fabs(py), 1e-12 * scale);
   // the markers' shares follow the rotation: the top markers carry −x momentum, the bottom +x
   for (std::size_t l = 0; l < m.size(); ++l) {
-    if (m.y[l] - yc > 0.15) EXPECT_LT(p[2 * l], 0.0) << l;
-    if (m.y[l] - yc < -0.15) EXPECT_GT(p[2 * l], 0.0) << l;
+    if (m.y[l] - yc > 0.15) { EXPECT_LT(p[2 * l], 0.0) << l; }
+    if (m.y[l] - yc < -0.15) { EXPECT_GT(p[2 * l], 0.0) << l; }
   }
 }
 
