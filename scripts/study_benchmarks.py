@@ -78,6 +78,19 @@ CASES = {
     "fsi3_novt": dict(scene=TH / "fsi3.toml", coupled=True, window=5e-4, end=(8.0, 3.0), base="fsi3",
                       label="FSI3 (PD, LPS, displacement test only: not shipped)",
                       set={("coupling", "velocity_tolerance_m_s"): "0.0", ("coupling", "extrapolation"): '"none"'}),
+    # The coupling's momentum balance and time accuracy (docs/benchmarks-notes.md): the flag's
+    # enclosed fluid in its load ([fluid.coupling] enclosed_fluid), the markers at the window's
+    # midpoint (marker_position), both, and half the window (the temporal error).
+    **{f"{c}_{v}": dict(scene=TH / f"{c}.toml", coupled=True, window=w * (0.5 if v.endswith("dt2") else 1.0), end=(e, 3.0),
+                        base=c, label=f"{c.upper()} (PD, LPS, {lab}: study)", set=st)
+       for c, w, e in (("fsi2", 1e-3, 15.0), ("fsi3", 5e-4, 8.0))
+       for v, lab, st in (
+           ("enc", "enclosed fluid measured", {("fluid.coupling", "enclosed_fluid"): '"measured"'}),
+           ("mp", "markers at the window midpoint", {("fluid.coupling", "marker_position"): '"midpoint"'}),
+           ("encmp", "enclosed fluid, midpoint markers",
+            {("fluid.coupling", "enclosed_fluid"): '"measured"', ("fluid.coupling", "marker_position"): '"midpoint"'}),
+           ("encmp_dt2", "enclosed fluid, midpoint markers, half the window",
+            {("fluid.coupling", "enclosed_fluid"): '"measured"', ("fluid.coupling", "marker_position"): '"midpoint"'}))},
     "csm1": dict(scene=TH / "csm1.toml", structure_only=True),
     "csm2": dict(scene=TH / "csm2.toml", structure_only=True),
     "csm3": dict(scene=TH / "csm3.toml", structure_only=True, full_only=True),
@@ -208,7 +221,7 @@ def run_case(case, dh, quick, timeout_s):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     load0, t0 = load_avg(), time.time()
     print(f"{tag}: running ({info['cells']} cells, end {info['end_s']} s), load {load0:.1f}", flush=True)
-    cmd = ["nice", "-n", "10", str(BIN / "fsi-launch"), str(scene), "--out", str(out), "--root", str(ROOT)]
+    cmd = ["nice", "-n", "10", str(BIN / "fsi-launch"), str(scene), "--out", str(out), "--root", str(ROOT), "--bin-dir", str(BIN)]
     status = "ok"
     with open(d / "log", "w") as log:
         try:
@@ -547,7 +560,7 @@ def report():
 
 
 def main():
-    global FORCE
+    global FORCE, BIN
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help="coarse and short: D/h 10 and 20, end times cut")
     ap.add_argument("--cases", nargs="*", default=None, help="subset of: " + " ".join(CASES))
@@ -555,7 +568,10 @@ def main():
     ap.add_argument("--timeout", type=float, default=None, help="seconds per run (default 1800 quick, 6 h full)")
     ap.add_argument("--report", action="store_true", help="only rewrite docs/benchmarks.md")
     ap.add_argument("--force", action="store_true", help="rerun finished runs")
+    ap.add_argument("--bin-dir", default=None, help="the programs (default build/bin; a copy keeps long studies safe from rebuilds)")
     a = ap.parse_args()
+    if a.bin_dir:
+        BIN = Path(a.bin_dir).resolve()
     FORCE = a.force
     if not a.report:
         if not (BIN / "fsi-launch").exists():
