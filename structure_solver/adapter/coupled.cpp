@@ -132,7 +132,7 @@ class CoupledBody {
     io::Progress progress(name_ + ": ", t_end_);
     const auto t_coupled = Clock::now();
     while (ongoing()) {
-      if (p.requires_writing_checkpoint()) iterate_ = m.save_state();
+      if (p.requires_writing_checkpoint()) m.save_state(iterate_);  // reuses iterate_'s storage
       if (step_in_window_ == 0) read_load();
       const double dt = std::min(dt_s_, p.max_time_step());
       const auto t0 = Clock::now();

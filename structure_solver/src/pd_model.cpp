@@ -87,6 +87,10 @@ PdModel::PdModel(const PdConfig& config) : cfg_(config), lat_(config.lattice) {
   // flattened lattice wraps around a row end (a masked pair) as rarely as possible (the flap: 20
   // nodes across, 203 along). Node ids and every array the API exposes keep the x-fastest order.
   if (lat_.nx >= lat_.ny) { sx_ = 1; sy_ = lat_.nx; } else { sx_ = lat_.ny; sy_ = 1; }
+  if (sx_ != 1) {  // site → its x-fastest index (PdState's order)
+    public_site_.resize(ns_);
+    for (int g = 0; g < ns_; ++g) public_site_[g] = site_iy(g) * lat_.nx + site_ix(g);
+  }
   delta_ = cfg_.horizon_factor * dx;
 
   // Micromodulus, seed eq. 2.9 and the issue: per unit thickness in 2D (so divided by t here,
@@ -222,7 +226,7 @@ std::size_t PdModel::bytes_held() const {
   for (const auto& m : weight_) b += m.capacity() * sizeof(float);
   for (const auto& t : thread_fx_) b += 2 * t.capacity() * sizeof(double);
   for (const auto& t : jside_x_) b += 2 * t.capacity() * sizeof(double);
-  b += (site_of_.capacity() + node_of_.capacity() + bonds0_.capacity()) * sizeof(int);
+  b += (site_of_.capacity() + node_of_.capacity() + bonds0_.capacity() + public_site_.capacity()) * sizeof(int);
   b += lat_.present.capacity() + present_.capacity();
   return b;
 }
@@ -796,44 +800,54 @@ double PdModel::strain_energy_J() const {
 }
 
 // The state's per-site arrays are in the lattice's x-fastest order whatever the storage order
-// (checkpoints written before the longer axis became the fast index read back unchanged).
+// (checkpoints written before the longer axis became the fast index read back unchanged). The
+// permutations write into `out`, reusing its storage (an implicit window saves every window).
 template <class T>
-std::vector<T> PdModel::to_public_order(const std::vector<T>& v) const {
-  if (sx_ == 1 || v.empty()) return v;
-  std::vector<T> p(v.size());
-  for (int g = 0; g < ns_; ++g) p[std::size_t(site_iy(g)) * lat_.nx + site_ix(g)] = v[g];
-  return p;
+void PdModel::to_public_order(const std::vector<T>& v, std::vector<T>& out) const {
+  if (public_site_.empty() || v.empty()) { out = v; return; }
+  out.resize(v.size());
+  for (int g = 0; g < ns_; ++g) out[public_site_[g]] = v[g];
 }
 template <class T>
-std::vector<T> PdModel::from_public_order(const std::vector<T>& p) const {
-  if (sx_ == 1 || p.empty()) return p;
-  std::vector<T> v(p.size());
-  for (int g = 0; g < ns_; ++g) v[g] = p[std::size_t(site_iy(g)) * lat_.nx + site_ix(g)];
-  return v;
+void PdModel::from_public_order(const std::vector<T>& p, std::vector<T>& out) const {
+  if (public_site_.empty() || p.empty()) { out = p; return; }
+  out.resize(p.size());
+  for (int g = 0; g < ns_; ++g) out[g] = p[public_site_[g]];
 }
 
 PdState PdModel::save_state() const {
   PdState s;
-  s.time_s = time_; s.steps = steps_;
-  s.ux = to_public_order(ux_); s.uy = to_public_order(uy_); s.vx = to_public_order(vx_); s.vy = to_public_order(vy_);
-  s.ax = to_public_order(ax_); s.ay = to_public_order(ay_);
-  s.rhs_prev_u_x = to_public_order(ru_x_); s.rhs_prev_u_y = to_public_order(ru_y_);
-  s.rhs_prev_v_x = to_public_order(rv_x_); s.rhs_prev_v_y = to_public_order(rv_y_);
-  for (const auto& m : intact_) s.intact.push_back(to_public_order(m));
-  s.accel_valid = accel_valid_;
+  save_state(s);
   return s;
+}
+
+void PdModel::save_state(PdState& s) const {
+  s.time_s = time_; s.steps = steps_;
+  to_public_order(ux_, s.ux); to_public_order(uy_, s.uy); to_public_order(vx_, s.vx); to_public_order(vy_, s.vy);
+  to_public_order(ax_, s.ax); to_public_order(ay_, s.ay);
+  to_public_order(ru_x_, s.rhs_prev_u_x); to_public_order(ru_y_, s.rhs_prev_u_y);
+  to_public_order(rv_x_, s.rhs_prev_v_x); to_public_order(rv_y_, s.rhs_prev_v_y);
+  s.intact.resize(intact_.size());
+  for (std::size_t k = 0; k < intact_.size(); ++k) to_public_order(intact_[k], s.intact[k]);
+  s.accel_valid = accel_valid_;
 }
 
 void PdModel::restore_state(const PdState& s) {
   if (s.ux.size() != std::size_t(ns_)) throw std::invalid_argument("restore_state: the state belongs to another model");
-  time_ = s.time_s; steps_ = s.steps;
-  ux_ = from_public_order(s.ux); uy_ = from_public_order(s.uy); vx_ = from_public_order(s.vx); vy_ = from_public_order(s.vy);
-  ax_ = from_public_order(s.ax); ay_ = from_public_order(s.ay);
-  ru_x_ = from_public_order(s.rhs_prev_u_x); ru_y_ = from_public_order(s.rhs_prev_u_y);
-  rv_x_ = from_public_order(s.rhs_prev_v_x); rv_y_ = from_public_order(s.rhs_prev_v_y);
   if (s.intact.size() != intact_.size()) throw std::invalid_argument("restore_state: the state belongs to another model (bond offsets)");
-  for (std::size_t k = 0; k < intact_.size(); ++k) intact_[k] = from_public_order(s.intact[k]);
-  refresh_bond_weights();
+  time_ = s.time_s; steps_ = s.steps;
+  from_public_order(s.ux, ux_); from_public_order(s.uy, uy_); from_public_order(s.vx, vx_); from_public_order(s.vy, vy_);
+  from_public_order(s.ax, ax_); from_public_order(s.ay, ay_);
+  from_public_order(s.rhs_prev_u_x, ru_x_); from_public_order(s.rhs_prev_u_y, ru_y_);
+  from_public_order(s.rhs_prev_v_x, rv_x_); from_public_order(s.rhs_prev_v_y, rv_y_);
+  bool bonds_changed = false;  // (an implicit window's rollback without fracture: never)
+  for (std::size_t k = 0; k < intact_.size(); ++k) {
+    const auto& p = s.intact[k];
+    bool same = p.size() == intact_[k].size();
+    for (int g = 0; same && g < ns_; ++g) same = intact_[k][g] == p[public_site_.empty() ? g : public_site_[g]];
+    if (!same) { from_public_order(p, intact_[k]); bonds_changed = true; }
+  }
+  if (bonds_changed) refresh_bond_weights();
   accel_valid_ = s.accel_valid;
 }
 

@@ -182,6 +182,7 @@ class PdModel {
   void internal_force(std::vector<double>& fx, std::vector<double>& fy);
 
   PdState save_state() const;
+  void save_state(PdState& into) const;  // the same, reusing `into`'s storage (per-window checkpoints)
   void restore_state(const PdState& s);
 
   // The numerical-failure check: throws NumericalFailure naming step, node and field.
@@ -225,11 +226,12 @@ class PdModel {
   // around a row end); node ids and PdState keep the x-fastest order of Lattice::present.
   int sx_ = 1, sy_ = 0;
   std::vector<std::uint8_t> present_;  // per site
+  std::vector<int> public_site_;       // site → x-fastest index; empty when that is the storage order
   int site(int ix, int iy) const { return ix * sx_ + iy * sy_; }
   int site_ix(int g) const { return sx_ == 1 ? g % lat_.nx : g / lat_.ny; }
   int site_iy(int g) const { return sx_ == 1 ? g / lat_.nx : g % lat_.ny; }
-  template <class T> std::vector<T> to_public_order(const std::vector<T>& v) const;    // site order → x fastest
-  template <class T> std::vector<T> from_public_order(const std::vector<T>& v) const;  // x fastest → site order
+  template <class T> void to_public_order(const std::vector<T>& v, std::vector<T>& out) const;    // site order → x fastest
+  template <class T> void from_public_order(const std::vector<T>& v, std::vector<T>& out) const;  // x fastest → site order
   std::vector<int> site_of_;          // node id → site
   std::vector<int> node_of_;          // site → node id or −1
   std::vector<double> x0_, y0_;       // reference positions per site
