@@ -103,8 +103,8 @@ const BadScene cases[] = {
     {"structure_gravity_three", "turek_hron/csm3", "gravity_m_s2 = [0.0, -2.0]", "gravity_m_s2 = [0.0, -2.0, 0.0]", "structure.gravity_m_s2",
      true},
     // the PD step derived from [coupling] substeps when [structure.time] dt_s is omitted (issue 20 item 6)
-    {"coupling_substeps_unstable", "flap_re125_c1e5", "dt_s = 2.5862068965517243e-05", "dt_safety = 0.9", "coupling.substeps", true,
-     "substeps = 58 ", "substeps = 10 "},
+    {"coupling_substeps_unstable", "flap_re125_c1e5", "dt_s = 4.411764705882353e-05", "dt_safety = 0.9", "coupling.substeps", true,
+     "substeps = 34 ", "substeps = 10 "},
     {"structure_interface_unknown", "flap_re125_c1e5", "interface = \"body_surface\"", "interface = \"outline\"",
      "structure.coupling.interface", true},
     // [coupling.acceleration] has one reader (fsi::acceleration::read_scene): its limits, at --check

@@ -626,11 +626,12 @@ TEST(StructureRun, SceneTyposAreRefusedWithFileAndKey) {
   }
 }
 
-// Issue 20 item 6: a coupled structure's step derived from the stability limit when the scene
+// Issue 20 item 6: a coupled structure's step derived from the stability bound when the scene
 // fixes neither [structure.time] dt_s nor [coupling] substeps. The shipped demo
-// (configs/flap_re125_c1e5.toml) fixes both, 58 steps of 1.5e-3 s / 58 (0.90 of the limit); without
-// them the fewest steps within 0.9 of the limit are the same 58, a given substeps is kept, and a
-// given dt_s wins.
+// (configs/flap_re125_c1e5.toml) fixes both, 34 steps of 1.5e-3 s / 34 (0.895 of the lattice's
+// own Verlet limit, pd_stability.cpp); without them the derived step keeps the conservative
+// Silling–Askari / wave-speed bound (the fewest steps within 0.9 of it: 58), a given substeps is
+// kept, and a given dt_s wins.
 namespace {
 std::string demo_without(const std::vector<std::string>& keys) {
   std::ifstream in(FSI_SOURCE_DIR "/configs/flap_re125_c1e5.toml");
@@ -664,28 +665,34 @@ Derived derive(const std::string& text) {
 }
 }  // namespace
 
-TEST(CoupledTimeStep, OmittedDtAndSubstepsAreDerivedFromTheStabilityLimitAsTheDemosFixed58) {
+TEST(CoupledTimeStep, OmittedDtAndSubstepsAreDerivedFromTheConservativeBound) {
   const Derived d = derive(demo_without({"dt_s", "substeps"}));
   std::printf("demo flap: stable step %.6g s, derived %u substeps, dt_s %.10g s (%.3f of the limit)\n", d.stable_s, d.substeps,
               d.dt_s, d.dt_s / d.stable_s);
   EXPECT_EQ(d.substeps, 58u);
-  EXPECT_NEAR(d.dt_s, 2.5862068965517243e-05, 1e-12 * 2.6e-5);  // the shipped dt_s
+  EXPECT_NEAR(d.dt_s, 1.5e-3 / 58, 1e-12 * 2.6e-5);
   EXPECT_LE(d.dt_s, coupled_dt_safety * d.stable_s);             // within 0.9 of the limit ...
   EXPECT_GT(1.5e-3 / (d.substeps - 1), coupled_dt_safety * d.stable_s);  // ... with the fewest steps
   EXPECT_NEAR(1.5e-3 / d.dt_s, 58.0, 1e-12 * 58);  // the coupler's ratio check: a whole number
 }
 
 TEST(CoupledTimeStep, AGivenSubstepsOrDtIsKept) {
-  const Derived s = derive(demo_without({"dt_s"}));  // substeps = 58 given
-  EXPECT_EQ(s.substeps, 58u);
+  const Derived s = derive(demo_without({"dt_s"}));  // substeps = 34 given
+  EXPECT_EQ(s.substeps, 34u);
+  EXPECT_NEAR(s.dt_s, 1.5e-3 / 34, 1e-18);
   std::string text = demo_without({"dt_s"});
-  text.replace(text.find("substeps = 58"), 13, "substeps = 75");
+  text.replace(text.find("substeps = 34"), 13, "substeps = 75");
   const Derived s75 = derive(text);
   EXPECT_EQ(s75.substeps, 75u);
   EXPECT_NEAR(s75.dt_s, 1.5e-3 / 75, 1e-18);
   const Derived given = derive(demo_without({"substeps"}));  // dt_s given: used as written
   EXPECT_EQ(given.substeps, 0u);
-  EXPECT_EQ(given.dt_s, 2.5862068965517243e-05);
+  EXPECT_EQ(given.dt_s, 4.411764705882353e-05);
+  // the shipped step is above the conservative bound but below the lattice's own limit
+  auto scene = fsi::scene::Scene::parse(demo_without({}), "flap.toml");
+  PdModel m(read_run_config(scene.root().sub("structure"), FSI_SOURCE_DIR "/configs").pd);
+  EXPECT_GT(given.dt_s, m.stable_dt());
+  EXPECT_LT(given.dt_s, 0.9 * m.stable_dt_spectral());
 }
 
 // ---- the explicit step's stability limit (pd_stability.cpp) -----------------------------------
