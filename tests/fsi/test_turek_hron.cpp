@@ -89,7 +89,8 @@ std::vector<double> tip_uy(const CoupledRun& r, bool beam) {
 
 // The composite body's drag and lift in fluid_interface.csv, every accepted window, against the
 // parts: the cylinder's load in fluid_bodies.csv (its last row at that time: the accepted iterate)
-// and the flag's, the reaction to the structure's force on the fluid; both files in SI (N/m, s).
+// and the flag's, the load on the structure (the reaction to its force on the fluid, net of the
+// enclosed fluid's momentum change where the scene measures it); both files in SI (N/m, s).
 void expect_composite_is_the_sum(const CoupledRun& r) {
   const Table fi = read_csv(r.out / "fluid_interface.csv"), fb = read_csv(r.out / "fluid_bodies.csv");
   ASSERT_GT(fi.rows.size(), 10u);
@@ -100,8 +101,8 @@ void expect_composite_is_the_sum(const CoupledRun& r) {
     const auto it = last_row.find(row[fi.col("t_s")]);
     if (it == last_row.end()) continue;
     const auto& b = fb.rows[it->second];
-    const double fx = b[fb.col("cylinder_fx_N_m")] - row[fi.col("force_on_fluid_x_N_m")];
-    const double fy = b[fb.col("cylinder_fy_N_m")] - row[fi.col("force_on_fluid_y_N_m")];
+    const double fx = b[fb.col("cylinder_fx_N_m")] + row[fi.col("force_on_structure_x_N_m")];
+    const double fy = b[fb.col("cylinder_fy_N_m")] + row[fi.col("force_on_structure_y_N_m")];
     // 10 significant digits in the CSV files
     EXPECT_NEAR(row[fi.col("drag_N_m")], fx, 1e-8 * std::max(1.0, std::abs(fx)));
     EXPECT_NEAR(row[fi.col("lift_N_m")], fy, 1e-8 * std::max(1.0, std::abs(fy)) + 1e-8 * std::abs(fx));
