@@ -864,7 +864,20 @@ void PdModel::check_finite(double max_stretch_allowed) const {
   }
   if (max_stretch_allowed <= 0) return;
   for (std::size_t k = 0; k < off_.size(); ++k) {
-    const auto& o = off_[k];
+    const Offset o = off_[k];
+    // A vectorised pass over the offset's pairs first (the coupled adapters call this every window,
+    // where the scalar search cost several steps); the same stretches, so the same verdict.
+    const std::uint8_t* m = intact_[k].data();
+    const double *ux = ux_.data(), *uy = uy_.data();
+    const long g_lo = std::max(0L, -o.shift), g_hi = std::min(long(ns_), long(ns_) - o.shift);
+    int bad = 0;
+#pragma omp simd reduction(| : bad)
+    for (long g = g_lo; g < g_hi; ++g) {
+      const double ex = o.xi_x + ux[g + o.shift] - ux[g], ey = o.xi_y + uy[g + o.shift] - uy[g];
+      const double s = std::sqrt(ex * ex + ey * ey) / o.length - 1.0;
+      bad |= int(m[g] != 0) & int(std::abs(s) > max_stretch_allowed);
+    }
+    if (!bad) continue;
     for (int g = 0; g < ns_; ++g) {
       if (!intact_[k][g]) continue;
       const long h = g + o.shift;

@@ -200,6 +200,30 @@ TEST(PdModel, TwoThreadsGiveTheOneThreadForcesAndSteps) {
   EXPECT_LT(du / u, 1e-12);
 }
 
+// check_finite's stretch test (its vectorised pre-pass included) finds one over-stretched bond,
+// names its node, and passes the same state under a looser limit.
+TEST(PdModel, CheckFiniteFindsTheOneExplodingBond) {
+  for (bool tall : {false, true}) {
+    PdModel m(tall ? plate_config(1e-3, 9, 31) : plate_config(1e-3, 31, 9));
+    const double x0 = tall ? 0.0045 : 0.0155, y0 = tall ? 0.0155 : 0.0045;
+    const int moved = m.nearest_node(x0, y0);
+    m.set_displacement([&](double x, double y, double& ux, double& uy) {
+      const bool here = std::abs(x - m.ref_x(moved)) < 1e-9 && std::abs(y - m.ref_y(moved)) < 1e-9;
+      ux = here ? 2.5e-3 : 1e-6 * x;  // the moved node's bonds to its neighbours: s up to 2.5
+      uy = 0;
+    });
+    EXPECT_NO_THROW(m.check_finite(10.0));
+    try {
+      m.check_finite(1.0);
+      FAIL() << "no exploding bond found";
+    } catch (const NumericalFailure& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("exploding bond stretch"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("node"), std::string::npos) << msg;
+    }
+  }
+}
+
 TEST(PdModel, RigidTranslationAndFiniteRotationGiveNoInternalForce) {
   PdModel m(plate_config(1e-3, 30, 20));
   std::vector<double> fx, fy;
