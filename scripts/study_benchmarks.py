@@ -155,19 +155,6 @@ def get_key(text, table, key):
     return m.group(1).strip()
 
 
-def pd_stability_limit(text):
-    """The structure's stability limit for a scene (fsi-structure --check names it for dt_s = 1 s)."""
-    import tempfile
-    with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as f:
-        f.write(text)
-    r = subprocess.run([str(BIN / "fsi-structure"), "--scene", f.name, "--check"], capture_output=True, text=True)
-    os.unlink(f.name)
-    m = re.search(r"exceeds the stable time step (\S+) s", r.stdout + r.stderr)
-    if not m:
-        sys.exit("study_benchmarks: fsi-structure --check named no stable time step:\n" + r.stdout + r.stderr)
-    return float(m.group(1))
-
-
 def scene_at(case, dh, quick):
     """The case's scene at fluid resolution D/h (h = 0.1/dh; the flag's PD spacing h/2, the window
     scaled with h, the structure's step with the window), end time of the mode."""
@@ -200,13 +187,14 @@ def scene_at(case, dh, quick):
         info["elements"] = int(get_key(text, "structure", "elements"))
     else:
         dx = h / 2
+        E = float(get_key(text, "structure", "youngs_modulus_Pa"))
+        rho = float(get_key(text, "structure", "density_kg_m3"))
+        nu = float(get_key(text, "structure", "poisson_ratio"))
+        cp = math.sqrt(E * (1 - nu) / ((1 + nu) * (1 - 2 * nu) * rho))  # plane-strain P-wave speed
+        sub = math.ceil(window / (0.5 * dx / cp))
         text = set_key(text, "structure", "spacing_m", repr(dx))
-        text = re.sub(r"min_m = \[[0-9.e-]+, 0\.19\]", f"min_m = [{0.25 - 3 * dx!r}, 0.19]", text)
-        # the PD step: 0.9 of the lattice's own Verlet limit 2/ω_max (docs/structure.md "Stability"),
-        # as fsi-structure --check names it for a too large dt_s
-        limit = pd_stability_limit(set_key(text, "structure.time", "dt_s", "1.0"))
-        sub = math.ceil(window / (0.9 * limit))
         text = set_key(text, "structure.time", "dt_s", repr(window / sub))
+        text = re.sub(r"min_m = \[[0-9.e-]+, 0\.19\]", f"min_m = [{0.25 - 3 * dx!r}, 0.19]", text)
         text = set_key(text, "coupling", "substeps", str(sub))
         info["pd_spacing_m"] = dx
     return text, info
