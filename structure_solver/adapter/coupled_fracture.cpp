@@ -175,7 +175,7 @@ class FractureHooks final : public BodyHooks {
     const int nn = m.num_nodes();
     std::vector<std::string> cols{"t_s", "window", "iterations", "bonds_broken", "max_damage", "mean_damage", "fragments",
                                   "detached", "interface_nodes", "interface_updates", "contact_pairs", "load_x_N", "load_y_N"};
-    watch_nodes_ = setup::watch_points(m, lc.cfg, lc.opt.tip_watch, cols).nodes;
+    probes_ = setup::watch_points(m, lc.cfg, lc.opt.tip_watch, cols).probes;
     const auto damage_path = lc.out / (lc.name + "_damage.csv"), fragments_path = lc.out / (lc.name + "_fragments.csv");
     csv_.emplace(lc.resumed ? io::CsvWriter::resume(damage_path, cols, std::uint64_t(csv_bytes_[0])) : io::CsvWriter(damage_path, cols));
     row_.resize(cols.size());
@@ -256,7 +256,12 @@ class FractureHooks final : public BodyHooks {
     row_[c++] = contact_ ? contact_->pairs_in_contact() + contact_->nodes_on_walls() : 0;
     row_[c++] = Fx;
     row_[c++] = Fy;
-    for (int wn : watch_nodes_) row_[c++] = m.ux(wn), row_[c++] = m.uy(wn);
+    // u at the requested point (WatchProbe); the fit weights are over the reference lattice, so a
+    // crack within 2Δx of the point mixes both sides' displacements
+    for (const auto& p : probes_) {
+      const auto u = p.displacement_m(m);
+      row_[c++] = u[0], row_[c++] = u[1];
+    }
     csv_->row(row_);
   }
 
@@ -332,7 +337,8 @@ class FractureHooks final : public BodyHooks {
   std::optional<fracture::FragmentCsv> fcsv_;
   std::vector<double> row_, load_x_, load_y_, bx_, by_;  // the window's interface load per node (N/m^3); + damping
   std::vector<char> damped_;
-  std::vector<int> watch_nodes_, all_nodes_;
+  std::vector<WatchProbe> probes_;
+  std::vector<int> all_nodes_;
   int interface_updates_ = 0, fragments_detached_ = 0;
   double separation_time_s_ = -1;
   double max_disp_m_ = 0, max_stretch_ = 0;

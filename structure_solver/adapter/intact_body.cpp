@@ -98,7 +98,7 @@ class IntactBody final : public BodyHooks {
     max_disp_m_ = lc.opt.max_displacement_m > 0 ? lc.opt.max_displacement_m : setup::body_extent(m);
     std::vector<std::string> cols{"t_s", "window", "iterations"};
     const auto watch = setup::watch_points(m, lc.cfg, lc.opt.tip_watch, cols);  // the tip (point A) first
-    watches_ = watch.specs, watch_nodes_ = watch.nodes;
+    watches_ = watch.specs, probes_ = watch.probes;
     for (const char* c : {"load_x_N", "load_y_N", "kinetic_energy_J", "max_displacement_m", "max_displacement_at_x_m",
                           "max_displacement_at_y_m"})
       cols.push_back(c);
@@ -163,7 +163,10 @@ class IntactBody final : public BodyHooks {
     row_[c++] = m.time_s();
     row_[c++] = w.window;
     row_[c++] = w.iterations;
-    for (int wn : watch_nodes_) row_[c++] = m.ux(wn), row_[c++] = m.uy(wn);
+    for (const auto& p : probes_) {
+      const auto u = p.displacement_m(m);
+      row_[c++] = u[0], row_[c++] = u[1];
+    }
     row_[c++] = F[0];
     row_[c++] = F[1];
     row_[c++] = m.kinetic_energy_J();
@@ -171,10 +174,11 @@ class IntactBody final : public BodyHooks {
     row_[c++] = m.ref_x(iface_[kmax]);
     row_[c++] = m.ref_y(iface_[kmax]);
     csv_->row(row_);
-    if (!watch_nodes_.empty()) {
+    if (!probes_.empty()) {  // the tip: u at the requested point (WatchProbe)
+      const auto u = probes_[0].displacement_m(m);
       tip_t_.push_back(m.time_s());
-      tip_ux_.push_back(m.ux(watch_nodes_[0]));
-      tip_uy_.push_back(m.uy(watch_nodes_[0]));
+      tip_ux_.push_back(u[0]);
+      tip_uy_.push_back(u[1]);
     }
   }
 
@@ -195,7 +199,11 @@ class IntactBody final : public BodyHooks {
     const double t_from = tip_t_.back() * (1.0 - stats_from_fraction_);
     const SeriesStats sx = series_stats(tip_t_, tip_ux_, t_from), sy = series_stats(tip_t_, tip_uy_, t_from);
     nlohmann::json tip = {{"watch", watches_[0].name},
-                          {"point_m", {m.ref_x(watch_nodes_[0]), m.ref_y(watch_nodes_[0])}},
+                          {"point_m", {probes_[0].point_m[0], probes_[0].point_m[1]}},  // the requested point
+                          {"method", probes_[0].method_name()},  // least_squares, or nearest_node where the fit is ill-conditioned
+                          {"fit_nodes", probes_[0].nodes.size()},
+                          {"fit_radius_m", probes_[0].fit_radius_m},
+                          {"node_m", {m.ref_x(probes_[0].nearest), m.ref_y(probes_[0].nearest)}},
                           {"final", sx.final},
                           {"mean", sx.mean},
                           {"amplitude", sx.amplitude},
@@ -236,7 +244,8 @@ class IntactBody final : public BodyHooks {
   std::optional<io::CsvWriter> csv_;
   std::vector<double> row_, b_raw_, b_f_;
   std::vector<WatchSpec> watches_;
-  std::vector<int> watch_nodes_, all_nodes_;
+  std::vector<WatchProbe> probes_;  // the tip first
+  std::vector<int> all_nodes_;
   std::vector<double> v_prev_x_, v_prev_y_, v_now_x_, v_now_y_, bg_x_, bg_y_;
   std::vector<double> tip_t_, tip_ux_, tip_uy_;
   double window_s_ = 0, max_disp_m_ = 0, max_stretch_ = 0;

@@ -134,11 +134,11 @@ inline std::string missing_endpoint_message(const std::string& scene_path) {
   return scene_path + ": the scene has [coupling]; run it with ./fsi run (needs --endpoint)";
 }
 
-// The watch points, the tip (tip_watch) first, their nearest nodes; their CSV columns
-// (NAME_ux_m, NAME_uy_m) are appended to `columns`.
+// The watch points, the tip (tip_watch) first, each with its probe (u at the requested point by the
+// least-squares fit, WatchProbe); their CSV columns (NAME_ux_m, NAME_uy_m) are appended to `columns`.
 struct WatchPoints {
   std::vector<WatchSpec> specs;
-  std::vector<int> nodes;
+  std::vector<WatchProbe> probes;
 };
 inline WatchPoints watch_points(const PdModel& m, const RunConfig& cfg, const std::string& tip_watch,
                                 std::vector<std::string>& columns) {
@@ -146,7 +146,7 @@ inline WatchPoints watch_points(const PdModel& m, const RunConfig& cfg, const st
   if (!tip_watch.empty())
     std::stable_partition(w.specs.begin(), w.specs.end(), [&](const WatchSpec& s) { return s.name == tip_watch; });
   for (const auto& s : w.specs) {
-    w.nodes.push_back(m.nearest_node(s.point_m[0], s.point_m[1]));
+    w.probes.push_back(make_watch_probe(m, s));
     for (const char* c : {"_ux_m", "_uy_m"}) columns.push_back(s.name + c);
   }
   return w;

@@ -201,7 +201,7 @@ RunConfig read_run_config(const Table& s, const std::filesystem::path& scene_dir
     ws.name = w.string("name");
     auto p = w.numbers("point_m", 2);
     ws.point_m[0] = p[0]; ws.point_m[1] = p[1];
-    ws.linear_fit = w.string_or("fit", "nearest", {"nearest", "linear"}) == "linear";
+    ws.linear_fit = w.string_or("fit", "linear", {"linear", "nearest"}) == "linear";  // WatchProbe
     w.finish();
     cfg.watches.push_back(ws);
   }

@@ -49,32 +49,58 @@ nlohmann::json frequency_json(const SeriesStats& s) {
 
 WatchProbe make_watch_probe(const PdModel& m, const WatchSpec& w) {
   WatchProbe p;
+  p.point_m[0] = w.point_m[0], p.point_m[1] = w.point_m[1];
   p.nearest = m.nearest_node(w.point_m[0], w.point_m[1]);
-  if (!w.linear_fit) {
-    p.nodes = {p.nearest};
-    p.weight = {1.0};
+  auto nearest_only = [&] {
+    p.method = WatchProbe::Method::nearest_node;
+    p.nodes = {p.nearest}, p.weight = {1.0}, p.fit_radius_m = 0;
     return p;
-  }
-  // u(point) = a of the least-squares fit u ≈ a + b (x − x_p) + c (y − y_p) over the nodes within 2Δx:
-  // w_k = e₁ᵀ (AᵀA)⁻¹ (1, dx_k, dy_k).
+  };
+  if (!w.linear_fit) return nearest_only();
+  // u(X_p) = a of the least-squares fit u ≈ a + b ξ + c η over the nodes within r = 2Δx, with the
+  // offsets scaled by r, (ξ, η) = (X − X_p)/r: the normal equations N (a, b, c) = Σ_k φ_k u_k,
+  // φ_k = (1, ξ_k, η_k), N = Σ_k φ_k φ_kᵀ, so w_k = e₁ᵀ N⁻¹ φ_k.
   const double r = 2.0 * m.dx_m();
-  const double c[2] = {w.point_m[0], w.point_m[1]};
-  p.nodes = m.nodes_in_disk(c, r);
+  p.nodes = m.nodes_in_disk(w.point_m, r);
+  auto phi = [&](int n) { return std::array<double, 3>{1.0, (m.ref_x(n) - w.point_m[0]) / r, (m.ref_y(n) - w.point_m[1]) / r}; };
   double N[3][3] = {};
   for (int n : p.nodes) {
-    const double v[3] = {1.0, m.ref_x(n) - c[0], m.ref_y(n) - c[1]};
+    const auto v = phi(n);
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) N[i][j] += v[i] * v[j];
   }
   const double det = N[0][0] * (N[1][1] * N[2][2] - N[1][2] * N[2][1]) - N[0][1] * (N[1][0] * N[2][2] - N[1][2] * N[2][0]) +
                      N[0][2] * (N[1][0] * N[2][1] - N[1][1] * N[2][0]);
-  if (p.nodes.size() < 3 || std::abs(det) < 1e-12 * std::pow(r, 4) * std::pow(double(p.nodes.size()), 3))
-    throw std::invalid_argument("watch '" + w.name + "': fit = \"linear\" needs three nodes not on a line within 2 spacings of the point; use fit = \"nearest\"");
-  // first row of N⁻¹ (cofactors)
-  const double i0[3] = {(N[1][1] * N[2][2] - N[1][2] * N[2][1]) / det, -(N[0][1] * N[2][2] - N[0][2] * N[2][1]) / det,
-                        (N[0][1] * N[1][2] - N[0][2] * N[1][1]) / det};
-  for (int n : p.nodes) p.weight.push_back(i0[0] + i0[1] * (m.ref_x(n) - c[0]) + i0[2] * (m.ref_y(n) - c[1]));
+  // ill-conditioned: fewer than three nodes, or all on a line (det N = 0 up to rounding; N's
+  // entries are at most the node count, so det N / count³ is scale-free)
+  const double count = double(p.nodes.size());
+  if (p.nodes.size() < 3 || !(std::abs(det) > 1e-10 * count * count * count)) return nearest_only();
+  const double row0[3] = {(N[1][1] * N[2][2] - N[1][2] * N[2][1]) / det, -(N[0][1] * N[2][2] - N[0][2] * N[2][1]) / det,
+                          (N[0][1] * N[1][2] - N[0][2] * N[1][1]) / det};  // e₁ᵀ N⁻¹ (cofactors; N is symmetric)
+  for (int n : p.nodes) {
+    const auto v = phi(n);
+    p.weight.push_back(row0[0] * v[0] + row0[1] * v[1] + row0[2] * v[2]);
+  }
+  p.method = WatchProbe::Method::least_squares;
+  p.fit_radius_m = r;
   return p;
+}
+
+std::array<double, 2> WatchProbe::displacement_m(const PdModel& m) const {
+  std::array<double, 2> u{0, 0};
+  for (std::size_t k = 0; k < nodes.size(); ++k) u[0] += weight[k] * m.ux(nodes[k]), u[1] += weight[k] * m.uy(nodes[k]);
+  return u;
+}
+
+std::array<double, 2> WatchProbe::velocity_m_s(const PdModel& m) const {
+  std::array<double, 2> v{0, 0};
+  for (std::size_t k = 0; k < nodes.size(); ++k) v[0] += weight[k] * m.vx(nodes[k]), v[1] += weight[k] * m.vy(nodes[k]);
+  return v;
+}
+
+nlohmann::json WatchProbe::describe(const PdModel& m) const {
+  return {{"point_m", {point_m[0], point_m[1]}}, {"method", method_name()}, {"fit_nodes", nodes.size()},
+          {"fit_radius_m", fit_radius_m}, {"node", nearest}, {"node_m", {m.ref_x(nearest), m.ref_y(nearest)}}};
 }
 
 StructureRun::StructureRun(RunConfig cfg, std::filesystem::path out_dir, std::string name)
@@ -96,7 +122,6 @@ StructureRun::StructureRun(RunConfig cfg, std::filesystem::path out_dir, std::st
   std::vector<std::string> cols{"t_s"};
   for (const auto& w : cfg_.watches) {
     probes_.push_back(make_watch_probe(m, w));
-    watch_nodes_.push_back(probes_.back().nearest);
     for (const char* c : {"_ux_m", "_uy_m", "_vx_m_s", "_vy_m_s"}) cols.push_back(w.name + c);
   }
   cols.push_back("kinetic_energy_J");
@@ -153,13 +178,8 @@ void StructureRun::record_watch() {
   row_[c++] = m.time_s();
   if (watch_t_.size() != probes_.size()) watch_t_.resize(probes_.size()), watch_ux_ = watch_t_, watch_uy_ = watch_t_;
   for (std::size_t i = 0; i < probes_.size(); ++i) {
-    const auto& p = probes_[i];
-    double u[4] = {0, 0, 0, 0};
-    for (std::size_t k = 0; k < p.nodes.size(); ++k) {
-      const int n = p.nodes[k];
-      u[0] += p.weight[k] * m.ux(n); u[1] += p.weight[k] * m.uy(n); u[2] += p.weight[k] * m.vx(n); u[3] += p.weight[k] * m.vy(n);
-    }
-    for (double v : u) row_[c++] = v;
+    const auto u = probes_[i].displacement_m(m), v = probes_[i].velocity_m_s(m);
+    row_[c++] = u[0], row_[c++] = u[1], row_[c++] = v[0], row_[c++] = v[1];
     watch_t_[i].push_back(m.time_s()); watch_ux_[i].push_back(u[0]); watch_uy_[i].push_back(u[1]);
   }
   row_[c++] = m.kinetic_energy_J();
@@ -250,19 +270,16 @@ void StructureRun::run() {
   s["force_evaluations_per_step"] = evals;
   auto& w = s["watch"] = nlohmann::json::object();
   auto& h = summary_.headline();
-  for (std::size_t i = 0; i < watch_nodes_.size(); ++i) {
-    const int n = watch_nodes_[i];
+  for (std::size_t i = 0; i < probes_.size(); ++i) {
+    const auto& p = probes_[i];
     const auto& name = cfg_.watches[i].name;
-    if (!cfg_.watches[i].linear_fit) {
-      w[name] = {{"node", n}, {"x_m", m.ref_x(n)}, {"y_m", m.ref_y(n)}, {"ux_m", m.ux(n)}, {"uy_m", m.uy(n)},
-                 {"vx_m_s", m.vx(n)}, {"vy_m_s", m.vy(n)}};
-    } else {  // the fitted value at the point itself
-      w[name] = {{"node", n}, {"x_m", cfg_.watches[i].point_m[0]}, {"y_m", cfg_.watches[i].point_m[1]},
-                 {"ux_m", watch_ux_[i].back()}, {"uy_m", watch_uy_[i].back()}, {"fit", "linear"},
-                 {"fit_nodes", probes_[i].nodes.size()}};
-    }
+    const auto u = p.displacement_m(m), v = p.velocity_m_s(m);
+    w[name] = p.describe(m);  // u and v at the requested point itself (least_squares) or at the nearest node
+    w[name]["x_m"] = p.point_m[0], w[name]["y_m"] = p.point_m[1];
+    w[name]["ux_m"] = u[0], w[name]["uy_m"] = u[1], w[name]["vx_m_s"] = v[0], w[name]["vy_m_s"] = v[1];
+    const bool at_point = p.method == WatchProbe::Method::least_squares;  // headline figures only for the point itself
     if (cfg_.static_solve) {
-      if (!cfg_.watches[i].linear_fit) continue;
+      if (!at_point) continue;
       h[name + "_ux_m"] = w[name]["ux_m"];
       h[name + "_uy_m"] = w[name]["uy_m"];
     } else {
@@ -276,7 +293,7 @@ void StructureRun::run() {
         w[name][key + "_frequency_Hz"] = frequency_json(st);
         w[name][key + "_ripple_threshold"] = io::default_ripple_threshold;
         w[name][key + "_periods"] = std::max(0, st.crossings - 1);
-        if (cfg_.watches[i].linear_fit) {
+        if (at_point) {
           h[name + "_" + key + "_mean_m"] = st.mean;
           h[name + "_" + key + "_amplitude_m"] = st.amplitude;
           h[name + "_" + key + "_frequency_Hz"] = frequency_json(st);

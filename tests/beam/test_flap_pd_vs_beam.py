@@ -27,10 +27,10 @@ def run(exe, scene):
 
 pd = run("fsi-structure", "beam_flap_pd_reference.toml")
 beam = run("fsi-beam", "beam_flap_static.toml")
-w_pd = pd["watch"]["tip"]["uy_m"]             # nearest PD node to the tip centre: x = L - dx/2
+w_pd = pd["watch"]["tip"]["uy_m"]             # the PD watch at the tip centre x = L (least-squares fit)
 w_beam = beam["headline"]["tip_deflection_m"]  # centreline at x = L
 diff = abs(w_beam - w_pd) / abs(w_pd)
-print(f"tip deflection: PD {w_pd:.6e} m (node at x = {pd['watch']['tip']['x_m']:.6g} m), beam {w_beam:.6e} m, "
+print(f"tip deflection: PD {w_pd:.6e} m (at x = {pd['watch']['tip']['x_m']:.6g} m, {pd['watch']['tip']['method']}), beam {w_beam:.6e} m, "
       f"relative difference {diff:.2%}")
 print(f"wall time: PD {pd['wall_time_s']:.3g} s, beam {beam['wall_time_s']:.3g} s, ratio {pd['wall_time_s'] / beam['wall_time_s']:.0f}; "
       f"CPU time: PD {pd['cpu_time_s']:.3g} s, beam {beam['cpu_time_s']:.3g} s, ratio {pd['cpu_time_s'] / beam['cpu_time_s']:.0f}")

@@ -11,7 +11,8 @@ read with Python's XML parser (scripts/fsi_output.py) and must overlay as writte
     structure node of the frame at the same time (a marker set in L0 would be 100x off);
   - the fluid's speed is that of the inflow in m/s (u_max = 1.5 U0 = 0.03 m/s, so the largest
     |u| lies between 0.02 and 0.1 m/s), and the structure's displacement_m array at its last
-    frame equals the watch point's displacement in structure_watch.csv;
+    frame, fitted linearly over the nodes within 2 spacings of the watch point, equals the watch
+    point's displacement in structure_watch.csv;
   - array names carry units and are the same across solvers (displacement_m, velocity_m_s);
   - the CSVs are SI with the unit in every column name: fluid_interface.csv, fluid_bodies.csv and
     fluid_monitors.csv (a probe upstream of the flap is added to the scene) are on the structure's
@@ -128,11 +129,18 @@ class OutputUnits(unittest.TestCase):
         self.assertLess(abs(w["t_s"][k] - t), 1e-9)
         u = s.point_data["displacement_m"]
         ref = s.points[:, :2] - u[:, :2]  # points are deformed: reference = points - displacement
-        px, py = fo.read_summary(self.out)["tip"]["point_m"]  # the node [[structure.watch]] A picked
-        tip = int(np.argmin(np.hypot(ref[:, 0] - px, ref[:, 1] - py)))
-        self.assertLess(np.hypot(ref[tip, 0] - px, ref[tip, 1] - py), 1e-9)
+        tip = fo.read_summary(self.out)["tip"]
+        px, py = tip["point_m"]  # [[structure.watch]] A's requested point, on the flap's top face
+        self.assertEqual((px, py), (0.0155, 0.01))
+        self.assertEqual(tip["method"], "least_squares")
+        # u(A) is the linear least-squares fit over the nodes within fit_radius_m (2 spacings) of A:
+        # refit it here from the frame's nodes
+        near = np.hypot(ref[:, 0] - px, ref[:, 1] - py) <= tip["fit_radius_m"] * (1 + 1e-9)
+        self.assertEqual(int(near.sum()), tip["fit_nodes"])
+        basis = np.column_stack([np.ones(near.sum()), ref[near, 0] - px, ref[near, 1] - py])
+        fit_ux = np.linalg.lstsq(basis, u[near, 0], rcond=None)[0][0]
         self.assertGreater(abs(w["A_ux_m"][k]), 1e-9)  # the flap has moved
-        self.assertAlmostEqual(u[tip, 0], w["A_ux_m"][k], delta=1e-6 * abs(w["A_ux_m"][k]) + 1e-15)
+        self.assertAlmostEqual(fit_ux, w["A_ux_m"][k], delta=1e-6 * abs(w["A_ux_m"][k]) + 1e-15)
 
     def csv(self, name):
         return fo.read_csv(os.path.join(self.out, name))

@@ -1,6 +1,7 @@
 // Structure core: property tests of the PMB model, the integrators and the structure-only run.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -541,6 +542,124 @@ TEST(Fracture, PlatePulledApartBreaksAcross) {
   EXPECT_GT(m.ux(b), 0);
 }
 
+// ---- watch points: u at the requested point (WatchProbe) ----------------------------------------
+
+namespace {
+// The Turek–Hron flag as the FSI3 scene lays it (0.2425 ≤ x ≤ 0.6, 0.19 ≤ y ≤ 0.21): the nodes
+// sit at the cell centres, so point A = (0.6, 0.2) on the tip face lies half a spacing beyond
+// the last node column.
+PdConfig flag_config(double dx, MaterialModel model, double x0 = 0.2425) {
+  PdConfig c;
+  c.dimension = Dimension::plane_strain;
+  c.model = model;
+  c.poisson_ratio = model == MaterialModel::lps ? 0.4 : 0.25;
+  c.lattice = lattice_from_shape(rectangle(x0, 0.19, 0.6, 0.21), dx, false);
+  c.youngs_modulus_Pa = 5.6e6;
+  c.density_kg_m3 = 1000;
+  return c;
+}
+WatchSpec watch_at(double x, double y, bool linear_fit = true) {
+  WatchSpec w;
+  w.name = "P";
+  w.point_m[0] = x, w.point_m[1] = y;
+  w.linear_fit = linear_fit;
+  return w;
+}
+}  // namespace
+
+// An affine field u = u0 + G X (and v = v0 + H X) is reproduced exactly at off-lattice points:
+// point A on the tip face, the tip's corners, an interior point between nodes, for PMB and LPS.
+TEST(WatchProbe, AffineFieldIsExactAtOffLatticeEdgeCornerAndInteriorPoints) {
+  const double u0[2] = {1.3e-3, -2.1e-3}, G[4] = {0.011, -0.027, 0.019, 0.006};
+  const double v0[2] = {-0.4, 0.25}, H[4] = {1.5, -0.7, 2.2, 0.3};
+  for (const auto model : {MaterialModel::pmb, MaterialModel::lps}) {
+    PdModel m(flag_config(2.5e-3, model));
+    m.set_displacement([&](double x, double y, double& ux, double& uy) { ux = u0[0] + G[0] * x + G[1] * y, uy = u0[1] + G[2] * x + G[3] * y; });
+    m.set_velocity([&](double x, double y, double& vx, double& vy) { vx = v0[0] + H[0] * x + H[1] * y, vy = v0[1] + H[2] * x + H[3] * y; });
+    for (const auto& X : {std::array{0.6, 0.2}, std::array{0.6, 0.21}, std::array{0.2425, 0.19}, std::array{0.40137, 0.19771}}) {
+      const auto p = make_watch_probe(m, watch_at(X[0], X[1]));
+      ASSERT_EQ(p.method, WatchProbe::Method::least_squares) << X[0] << ", " << X[1];
+      EXPECT_GE(p.nodes.size(), 3u);
+      EXPECT_EQ(p.point_m[0], X[0]);
+      EXPECT_EQ(p.point_m[1], X[1]);
+      const auto u = p.displacement_m(m), v = p.velocity_m_s(m);
+      const double ue[2] = {u0[0] + G[0] * X[0] + G[1] * X[1], u0[1] + G[2] * X[0] + G[3] * X[1]};
+      const double ve[2] = {v0[0] + H[0] * X[0] + H[1] * X[1], v0[1] + H[2] * X[0] + H[3] * X[1]};
+      for (int k = 0; k < 2; ++k) {
+        EXPECT_NEAR(u[k], ue[k], 1e-13) << "u at " << X[0] << ", " << X[1] << " (" << name_of(model) << ")";
+        EXPECT_NEAR(v[k], ve[k], 1e-12) << "v at " << X[0] << ", " << X[1] << " (" << name_of(model) << ")";
+      }
+    }
+  }
+}
+
+// A rigid rotation by θ about the cylinder's centre, u = (R(θ) − I)(X − X_c), is affine in X, so the
+// fit reproduces it to rounding at any θ (its error is below the O(θ²) bound). The nearest node,
+// half a spacing inside the tip, misses A's u_y by about sin θ · Δx/2 (the bias this probe removes).
+TEST(WatchProbe, RigidRotationIsReproducedAtPointAWhereTheNearestNodeIsOffByHalfASpacing) {
+  const double dx = 2.5e-3, xc = 0.2, yc = 0.2, A[2] = {0.6, 0.2};
+  PdModel m(flag_config(dx, MaterialModel::pmb));
+  for (const double th : {0.03, 0.1, 0.3}) {
+    const double c = std::cos(th), s = std::sin(th);
+    auto rot = [&](double x, double y, double& ux, double& uy) {
+      ux = (c - 1) * (x - xc) - s * (y - yc), uy = s * (x - xc) + (c - 1) * (y - yc);
+    };
+    m.set_displacement(rot);
+    double ue[2];
+    rot(A[0], A[1], ue[0], ue[1]);
+    const auto u = make_watch_probe(m, watch_at(A[0], A[1])).displacement_m(m);
+    const double tol = 1e-12 * std::hypot(ue[0], ue[1]);
+    EXPECT_NEAR(u[0], ue[0], tol) << th;
+    EXPECT_NEAR(u[1], ue[1], tol) << th;
+    // the nearest node (x = 0.6 − Δx/2, y = 0.2 ± Δx/2): u_y off by −sin θ Δx/2 ± (cos θ − 1) Δx/2
+    const auto un = make_watch_probe(m, watch_at(A[0], A[1], false));
+    ASSERT_EQ(un.method, WatchProbe::Method::nearest_node);
+    EXPECT_NEAR(un.displacement_m(m)[1] - ue[1], -s * dx / 2, (1 - c) * dx / 2 + 1e-12) << th;
+  }
+}
+
+// A bending field (Euler–Bernoulli kinematics, curvature κ: u_y = κ s²/2, u_x = −κ s (y − y_c))
+// is not affine: the fit's error at A falls with Δx² (the lattice is self-similar about the tip
+// face, so the ratio is 4), the nearest node's with Δx.
+TEST(WatchProbe, FitErrorOnABendingFieldIsSecondOrderInTheSpacing) {
+  const double kappa = 2.0, x0 = 0.55, yc = 0.2, A[2] = {0.6, 0.2};
+  auto bend = [&](double x, double y, double& ux, double& uy) { ux = -kappa * (x - x0) * (y - yc), uy = 0.5 * kappa * (x - x0) * (x - x0); };
+  double ue[2];
+  bend(A[0], A[1], ue[0], ue[1]);
+  std::vector<double> fit_err, node_err;
+  for (const double dx : {2.5e-3, 1.25e-3, 0.625e-3}) {
+    PdModel m(flag_config(dx, MaterialModel::pmb, x0));
+    m.set_displacement(bend);
+    fit_err.push_back(std::abs(make_watch_probe(m, watch_at(A[0], A[1])).displacement_m(m)[1] - ue[1]));
+    node_err.push_back(std::abs(make_watch_probe(m, watch_at(A[0], A[1], false)).displacement_m(m)[1] - ue[1]));
+  }
+  for (std::size_t k = 1; k < fit_err.size(); ++k) {
+    EXPECT_NEAR(fit_err[k - 1] / fit_err[k], 4.0, 0.05) << k;
+    EXPECT_NEAR(node_err[k - 1] / node_err[k], 2.0, 0.1) << k;
+    EXPECT_LT(fit_err[k], 0.2 * node_err[k]) << k;
+  }
+}
+
+// Where the fit is ill-conditioned (a one-row bar: every node on a line; a point far off the
+// body: no node within 2Δx) the probe keeps the nearest node's value and says so.
+TEST(WatchProbe, IllConditionedFitFallsBackToTheNearestNode) {
+  PdConfig c = plate_config(1e-3, 40, 1);
+  PdModel bar(c);
+  bar.set_displacement([](double x, double y, double& ux, double& uy) { ux = 1e-3 * x + 1e-4, uy = 2e-3 * x * x - y; });
+  for (const auto& X : {std::array{0.0201, 0.0005}, std::array{0.5, 0.5}}) {
+    const auto p = make_watch_probe(bar, watch_at(X[0], X[1]));
+    EXPECT_EQ(p.method, WatchProbe::Method::nearest_node);
+    EXPECT_EQ(std::string(p.method_name()), "nearest_node");
+    ASSERT_EQ(p.nodes.size(), 1u);
+    EXPECT_EQ(p.nodes[0], bar.nearest_node(X[0], X[1]));
+    EXPECT_EQ(p.displacement_m(bar)[0], bar.ux(p.nearest));
+    EXPECT_EQ(p.displacement_m(bar)[1], bar.uy(p.nearest));
+    const auto j = p.describe(bar);
+    EXPECT_EQ(j["point_m"][0].get<double>(), X[0]);  // the requested point, not the node's
+    EXPECT_EQ(j["method"], "nearest_node");
+  }
+}
+
 // ---- the run: scene → model → output ----------------------------------------------------------
 
 TEST(StructureRun, ShippedBarSceneMeetsTheIssueTargets) {
@@ -555,6 +674,9 @@ TEST(StructureRun, ShippedBarSceneMeetsTheIssueTargets) {
   EXPECT_LT(s["headline"]["period_error"].get<double>(), 0.005);
   EXPECT_EQ(s["steps"].get<long>(), 8140);
   EXPECT_GT(s["ns_per_bond_step"].get<double>(), 0);
+  // the one-row bar cannot take the plane fit: its watch keeps the nearest node and says so
+  EXPECT_EQ(s["watch"]["mid"]["method"], "nearest_node");
+  EXPECT_EQ(s["watch"]["mid"]["point_m"][0].get<double>(), 0.5);
   EXPECT_TRUE(fs::exists(out / "structure.pvd"));
   EXPECT_TRUE(fs::exists(out / "structure_watch.csv"));
   fs::remove_all(out);

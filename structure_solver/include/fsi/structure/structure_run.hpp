@@ -3,6 +3,7 @@
 // points, the progress line and the part summary. `main` is a thin shell around this class; the
 // coupled adapter builds the same RunConfig/PdModel and drives the model window by window.
 #pragma once
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -39,9 +40,10 @@ struct LoadSpec {
 struct WatchSpec {
   std::string name;
   double point_m[2]{0, 0};
-  // fit = "linear": u at the point from a least-squares linear fit over the nodes within 2Δx (the
-  // point may lie on the body's edge, half a cell beyond the last node); "nearest": the nearest node.
-  bool linear_fit = false;
+  // fit = "linear" (the default): u at the point itself from a least-squares linear fit over the
+  // nodes within 2Δx (the point may lie on the body's edge, half a cell beyond the last node);
+  // "nearest": the nearest node's u, asked for explicitly (WatchProbe).
+  bool linear_fit = true;
 };
 
 // Affine initial fields: u = u0 + G x, v = v0 + H x (e.g. the bar's u = εx: G = [[ε,0],[0,0]]).
@@ -117,11 +119,24 @@ std::vector<int> select_nodes(const PdModel& model, const Region& r);
 // add it to the coupler's load themselves (InterfaceLoad::set_uniform_load).
 void apply_setup(PdModel& model, const RunConfig& cfg, bool with_gravity = true);
 
-// The displacement at a watch point: nearest node, or the linear least-squares fit (WatchSpec).
+// The displacement at a watch point X_p, for every peridynamic watch (standalone and coupled, any
+// model): u(X_p) = a of the least-squares fit u ≈ a + B (X − X_p) over the nodes within 2Δx of X_p,
+// exact for an affine field u = u0 + G X (docs/benchmarks-csm.md). The nearest node's u only where
+// the fit is ill-conditioned (fewer than three nodes not on a line within 2Δx, e.g. a one-row bar,
+// or a point off the body) or where the scene asks fit = "nearest"; `method` says which.
 struct WatchProbe {
+  enum class Method { least_squares, nearest_node };
+  Method method = Method::nearest_node;
   std::vector<int> nodes;
-  std::vector<double> weight;  // u(point) = Σ w_k u(node_k)
+  std::vector<double> weight;  // u(X_p) = Σ_k w_k u(node_k); the same weights give v(X_p)
   int nearest = -1;
+  double point_m[2]{0, 0};     // the requested point X_p
+  double fit_radius_m = 0;     // 2Δx (0: nearest node)
+  std::array<double, 2> displacement_m(const PdModel& m) const;
+  std::array<double, 2> velocity_m_s(const PdModel& m) const;
+  const char* method_name() const { return method == Method::least_squares ? "least_squares" : "nearest_node"; }
+  // point_m (the requested point), method, fit_nodes, fit_radius_m, node and node_m (the nearest node)
+  nlohmann::json describe(const PdModel& m) const;
 };
 WatchProbe make_watch_probe(const PdModel& model, const WatchSpec& w);
 
@@ -153,7 +168,6 @@ class StructureRun {
   io::PvdSeries pvd_;
   io::CsvWriter csv_;
   io::PartSummary summary_;
-  std::vector<int> watch_nodes_;
   std::vector<WatchProbe> probes_;
   std::vector<std::vector<double>> watch_t_, watch_ux_, watch_uy_;  // for the statistics
   std::vector<double> row_;
