@@ -40,6 +40,13 @@ struct CouplingOptions {
   double startup_tolerance = 0;     // stop the start-up early once the body force changes less than this per unit time
   std::string startup_state = "fluid_startup.state";  // relative to the output directory
   bool reuse_startup = true;        // reload a matching saved start-up instead of recomputing it
+  // The fluid a closed surface encloses (ibm/enclosed_fluid.hpp): "measured" adds its momentum
+  // change to the structure's load (Uhlmann 2005, eq. 24), "ignored" leaves the load −Σ F_l ΔV_l.
+  bool enclosed_fluid = false;
+  // Where the markers sit during a window's fluid step: "window_end" at X(t_n+1) (first order in
+  // the window), or "midpoint" at ½(X(t_n) + X(t_n+1)), where the window-mean velocity the
+  // structure sends belongs (the midpoint rule: second order).
+  bool midpoint_markers = false;
 };
 
 CouplingOptions read_options(const scene::Table& fluid) {
@@ -52,6 +59,8 @@ CouplingOptions read_options(const scene::Table& fluid) {
     o.startup_tolerance = c->number_or("startup_tolerance", 0.0, scene::Range::non_negative());
     o.startup_state = c->string_or("startup_state", o.startup_state);
     o.reuse_startup = c->boolean_or("reuse_startup", true);
+    o.enclosed_fluid = c->string_or("enclosed_fluid", "ignored", {"ignored", "measured"}) == "measured";
+    o.midpoint_markers = c->string_or("marker_position", "window_end", {"window_end", "midpoint"}) == "midpoint";
     c->finish();
   }
   return o;
@@ -135,7 +144,7 @@ void add_surfaces(ibm::ImmersedBoundary& ib, const Surfaces& s, const std::strin
 std::array<double, 2> total_force(const std::vector<ibm::DeformableSurface*>& surfaces) {
   std::array<double, 2> f{0, 0};
   for (auto* s : surfaces) {
-    auto t = s->total_force_on_fluid_nd();
+    auto t = s->total_interface_force_nd();
     f[0] += t[0], f[1] += t[1];
   }
   return f;
@@ -294,6 +303,7 @@ class CoupledFluid {
   }
   void rebuild_markers();
   void set_markers(fsi::Participant& p);
+  void measure_enclosed_fluid();  // [fluid.coupling] enclosed_fluid = "measured": every closed surface
   void save_checkpoint(unsigned window);
 
   const std::string scene_path_, out_dir_, endpoint_, name_;
@@ -322,6 +332,10 @@ class CoupledFluid {
   std::optional<io::CsvWriter> csv_;
   FlowState iterate_;  // the implicit iteration's checkpoint (the window's start)
   std::vector<double> xy_, vel_;
+  // marker_position = "midpoint": the displacement of this iterate (x, y per marker) and the
+  // accepted one at the window's start (zero at t = 0: the structure starts at rest)
+  std::vector<double> disp_, disp_start_;
+  bool disp_start_from_current_ = false;  // after a re-mesh: no start value on the new markers
   std::vector<fsi::Vec2> force_;
   long marker_rebuilds_ = 0, markers_held_ = 0, windows_done_ = 0;
   bool begun_ = false;
@@ -409,13 +423,14 @@ void CoupledFluid::start_up() {
   auto cf = std::make_unique<CoupledForcing>(std::move(ib_));
   forcing_ = cf.get();
   add_surfaces(forcing_->ib(), sf_, p.peer_name(), opt_.forcing_iterations, surfaces_);
+  measure_enclosed_fluid();
   forcing_->extra["startup"] = su;
   run_->set_forcing(std::move(cf));
 }
 
 void CoupledFluid::begin_windows() {
   const std::size_t n = sf_.size();
-  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n);
+  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n), disp_.assign(2 * n, 0.0), disp_start_.assign(2 * n, 0.0);
   // SI, the unit in each name (docs/conventions.md "Units in output files"); run_windows converts
   const std::vector<std::string> csv_cols{"t_s", "window", "iterations", "force_on_fluid_x_N_m", "force_on_fluid_y_N_m",
                                           "max_marker_displacement_m", "slip_error_m_s", "drag_N_m", "lift_N_m",
@@ -424,6 +439,14 @@ void CoupledFluid::begin_windows() {
   if (resume_) {  // the rest of the checkpoint: the IBM, then the loop
     forcing_->ib().restore_state(*resume_, out_.string());
     windows_done_ = long(resume_->integer("windows_done"));
+    if (opt_.midpoint_markers) {
+      const auto d0 = resume_->numbers("markers.start_displacement");
+      if (d0.size() != disp_start_.size())
+        throw std::runtime_error("restart: the checkpoint's markers.start_displacement has " + std::to_string(d0.size()) +
+                                 " numbers, the interface " + std::to_string(disp_start_.size()) +
+                                 " (the checkpoint was written with another [fluid.coupling] marker_position or mesh)");
+      disp_start_.assign(d0.begin(), d0.end());
+    }
     csv_resume_bytes = std::uint64_t(resume_->integer("csv_bytes"));
     resume_->finish();
   }
@@ -459,6 +482,7 @@ void CoupledFluid::save_checkpoint(unsigned window) {
   w.text("startup", forcing_->extra["startup"].dump());
   forcing_->ib().save_state(w);
   w.integer("windows_done", windows_done_);
+  if (opt_.midpoint_markers) w.numbers("markers.start_displacement", disp_start_);
   w.integer("csv_bytes", std::int64_t(csv_->bytes()));
   checkpoint::Header hd;
   hd.scene_hash = scene_hash_, hd.window = window, hd.time = S.time(), hd.name = name_;
@@ -473,10 +497,18 @@ void CoupledFluid::rebuild_markers() {
   sf_ = surfaces_from_peer(p, opt_.marker_spacing, opt_.retraction, h(), grid(), name_);
   forcing_->ib().remove_surfaces();
   add_surfaces(forcing_->ib(), sf_, p.peer_name(), opt_.forcing_iterations, surfaces_);
+  measure_enclosed_fluid();
   const std::size_t n = sf_.size();
-  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n);
+  xy_.resize(2 * n), vel_.resize(2 * n), force_.resize(n), disp_.assign(2 * n, 0.0), disp_start_.assign(2 * n, 0.0);
+  disp_start_from_current_ = true;  // the new markers' first window: from its own end positions
   p.set_mesh(sf_.mesh(), sf_.dv);
   ++marker_rebuilds_;
+}
+
+void CoupledFluid::measure_enclosed_fluid() {
+  if (!opt_.enclosed_fluid) return;
+  for (auto* s : surfaces_)  // solids only, like the retraction: an open chain closes through its ends
+    if (s->size() >= 3) s->measure_enclosed_fluid(opt_.retraction * h());
 }
 
 // The markers where the structure's motion puts them (ΔX_l = u_i / L0, mapped by the coupler).
@@ -486,9 +518,12 @@ void CoupledFluid::set_markers(fsi::Participant& p) {
   const auto d = p.read(fsi::fields::displacements);
   const auto v = p.read(fsi::fields::velocities);
   max_disp_ = 0;
+  for (std::size_t l = 0; l < n; ++l) disp_[2 * l] = d[l].x, disp_[2 * l + 1] = d[l].y;
+  if (disp_start_from_current_) disp_start_ = disp_, disp_start_from_current_ = false;
+  const double w_end = opt_.midpoint_markers ? 0.5 : 1.0;  // X = X0 + w d(t_n+1) + (1 − w) d(t_n)
   for (std::size_t l = 0; l < n; ++l) {
-    xy_[2 * l] = sf_.xy0[2 * l] + d[l].x;
-    xy_[2 * l + 1] = sf_.xy0[2 * l + 1] + d[l].y;
+    xy_[2 * l] = sf_.xy0[2 * l] + w_end * d[l].x + (1 - w_end) * disp_start_[2 * l];
+    xy_[2 * l + 1] = sf_.xy0[2 * l + 1] + w_end * d[l].y + (1 - w_end) * disp_start_[2 * l + 1];
     vel_[2 * l] = v[l].x;
     vel_[2 * l + 1] = v[l].y;
     max_disp_ = std::max(max_disp_, std::hypot(d[l].x, d[l].y));
@@ -524,13 +559,14 @@ void CoupledFluid::run_windows() {
     }
     if (p.peer_mesh_changed()) rebuild_markers();
     set_markers(p);
+    forcing_->ib().begin_step(S.u(), S.v());  // the enclosed fluid's momentum at the window's start
     const double step = std::min(dt, p.max_time_step());
     const auto t0 = Clock::now();
     run_->advance(step);  // RK3 + projection with the IBM forcing toward the marker velocities
     compute_s_ += io::since(t0);
     std::size_t off = 0;
     for (auto* s : surfaces_) {
-      const auto f = s->force_on_fluid_nd();  // F_l ΔV_l on the fluid, step average
+      const auto f = s->interface_force_nd();  // F_l ΔV_l on the fluid (− dp_l/dt of the enclosed fluid), step average
       for (std::size_t l = 0; l < s->size(); ++l) force_[off + l] = {f[2 * l], f[2 * l + 1]};
       off += s->size();
     }
@@ -544,6 +580,7 @@ void CoupledFluid::run_windows() {
     const auto t1 = Clock::now();
     run_->write_step_output();  // the window is accepted: its frame and monitors show the converged iterate
     ++windows_done_;
+    disp_start_ = disp_;  // the next window starts where this one ended
     const auto F = total_force(surfaces_);
     recent_force_[std::size_t(windows_done_ - 1) % kRing] = {F[0], F[1]};
     const auto load = forcing_->ib().composite_load_nd();  // fixed bodies + the structure, on the body
@@ -572,6 +609,7 @@ void CoupledFluid::finish() {
   forcing_->extra["marker_rebuilds"] = marker_rebuilds_;
   forcing_->extra["markers_held_on_boundary"] = markers_held_;  // marker-steps held inside the box
   forcing_->extra["marker_chains"] = sf_.chains.size();
+  forcing_->extra["enclosed_fluid"] = opt_.enclosed_fluid ? "measured" : "ignored";
   forcing_->extra["windows"] = windows_done_;
   forcing_->extra["scheme"] = scheme_name(p.scheme());
   {  // the composite body's drag and lift over the accepted windows, from the CSV (it holds them across a restart)
