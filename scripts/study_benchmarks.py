@@ -508,7 +508,14 @@ def csm_rows(lines, db):
                              f"{e} | {1e3 * r['pd_spacing_m']:.3g} mm | {r['wall_s']:.0f} s (load {r['load_before']:.1f}) |")
     if doc.exists():
         lines.append("\nFrom `docs/benchmarks-csm.md` (the state-based solid's helper; copied as it stands):\n")
-        rows = [ln for ln in doc.read_text().splitlines() if ln.startswith("|")]
+        rows = []  # its tables, each kept apart by a blank line (glued, the next header reads as rows)
+        for ln in doc.read_text().splitlines():
+            if ln.startswith("|"):
+                rows.append(ln)
+            elif rows and rows[-1] != "":
+                rows.append("")
+        while rows and rows[-1] == "":
+            rows.pop()
         lines.extend(rows if rows else ["(no table in docs/benchmarks-csm.md)"])
     elif csm and not runs:
         lines.append("\nThe CSM scenes exist (" + ", ".join(p.name for p in csm) + ") but neither docs/benchmarks-csm.md "

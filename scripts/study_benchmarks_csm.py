@@ -10,6 +10,10 @@ docs/benchmarks-csm.md (published value, project value, error, spacing, cost, ob
 Runs go to out/study_csm/<case>_dx<spacing>/ (scene copy beside it). Needs build/bin/fsi-structure
 and build/bin/fsi-beam. CSM3 runs to --csm3-end seconds (default 2.6; the paper runs 10) and reports
 mean, amplitude and frequency of u_x(A), u_y(A) over --csm3-window (default 0-2.6 s, 2.8 periods).
+With --csm3-long-spacings, CSM3 also runs to --csm3-long-end (default 10 s, the paper's span) at those
+spacings (out/study_csm/csm3_t<end>_dx<spacing>/) and a second table gives u_y(A) over three windows
+(0-2.6 s, the whole run, its last 2.6 s) beside the beam's: where the max and min of the published
+mean +- amplitude come from.
 """
 import argparse
 import csv
@@ -82,6 +86,43 @@ def order(errors):
     return ", ".join(out) if out else "-"
 
 
+def window_table(a, pd_exe):
+    """u_y(A) of CSM3 over three statistics windows, LPS at --csm3-long-spacings and the beam."""
+    T, end = 2.6, a.csm3_long_end
+    windows = [(0.0, T), (0.0, end), (end - T, end)]
+    pub_max, pub_min = PUBLISHED["csm3"]["uy_mean"] + PUBLISHED["csm3"]["uy_amplitude"], \
+        PUBLISHED["csm3"]["uy_mean"] - PUBLISHED["csm3"]["uy_amplitude"]
+    lines = ["", "CSM3 u_y(A) over other statistics windows (runs to t = %g s; published max %+.3f mm, min %.3f mm, "
+             "i.e. mean %.3f ± %.3f):" % (end, pub_max, pub_min, PUBLISHED["csm3"]["uy_mean"], PUBLISHED["csm3"]["uy_amplitude"]), "",
+             "| model, spacing | window (s) | max (mm) | min (mm) | mean (mm) | mean error | amplitude error | frequency error | cost |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    series = []
+    for h in sorted(a.csm3_long_spacings, reverse=True):
+        name = "csm3_t%g_dx%g" % (end, h)
+        scene = os.path.join(a.out, name + ".toml")
+        if not (a.reuse and os.path.exists(os.path.join(a.out, name, "structure.summary.json"))):
+            with open(scene, "w") as f:
+                f.write(scene_text("csm3", h, end))
+        d = run(pd_exe, scene, os.path.join(a.out, name), a.reuse)
+        with open(os.path.join(a.out, name, "structure_watch.csv")) as f:
+            r = list(csv.DictReader(f))
+        series.append(("LPS, dx = %g m" % h, [float(x["t_s"]) for x in r], [1e3 * float(x["A_uy_m"]) for x in r],
+                       "%d steps, %.0f s CPU" % (d["steps"], d.get("cpu_time_s", float("nan")))))
+    with open(os.path.join(a.out, "csm3_beam", "structure_tip.csv")) as f:
+        r = list(csv.DictReader(f))
+    series.append(("beam, 80 elements", [float(x["t_s"]) for x in r], [1e3 * float(x["tip_uy_m"]) for x in r], "-"))
+    for how, t, uy, cost in series:
+        if t[-1] < end - 1e-9:
+            sys.exit("%s ends at t = %g s, before %g s" % (how, t[-1], end))
+        for w in windows:
+            sel = [u for tt, u in zip(t, uy) if w[0] <= tt <= w[1]]
+            mean, amp, f = stats(t, uy, *w)
+            lines.append("| %s | %g–%g | %+.3f | %.3f | %.3f | %+.2f %% | %+.2f %% | %+.2f %% | %s |" % (
+                how, w[0], w[1], max(sel), min(sel), mean, err(mean, PUBLISHED["csm3"]["uy_mean"]),
+                err(amp, PUBLISHED["csm3"]["uy_amplitude"]), err(f, PUBLISHED["csm3"]["uy_frequency"]), cost))
+    return lines
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--spacings", type=float, nargs="+", default=[0.004, 0.002, 0.001])
@@ -89,6 +130,9 @@ def main():
     ap.add_argument("--csm3-end", type=float, default=2.6, help="end time of new CSM3 runs (s)")
     ap.add_argument("--csm3-window", type=float, nargs=2, default=[0.0, 2.6],
                     help="CSM3 statistics over this time window (s); from rest the undamped motion is periodic at once")
+    ap.add_argument("--csm3-long-spacings", type=float, nargs="*", default=[],
+                    help="also run CSM3 to --csm3-long-end at these spacings: the statistics-window table")
+    ap.add_argument("--csm3-long-end", type=float, default=10.0, help="end time of the long CSM3 runs (s)")
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "study_csm"))
     ap.add_argument("--doc", default=os.path.join(ROOT, "docs", "benchmarks-csm.md"))
     ap.add_argument("--reuse", action="store_true", help="keep runs whose summary exists")
@@ -165,6 +209,8 @@ def main():
               "| case | quantity | errors | observed order |", "| --- | --- | --- | --- |"]
     for c, q, es, o in orders:
         lines.append("| %s | %s | %s | %s |" % (c, q, es, o))
+    if a.csm3_long_spacings:
+        lines += window_table(a, pd_exe)
     with open(a.doc, "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
