@@ -6,6 +6,8 @@ docs/benchmarks-csm.md (published value, project value, error, spacing, cost, ob
     /usr/bin/python3 scripts/study_benchmarks_csm.py                 # everything (about an hour of CPU)
     /usr/bin/python3 scripts/study_benchmarks_csm.py --reuse         # keep runs whose summary exists
     /usr/bin/python3 scripts/study_benchmarks_csm.py --spacings 0.004 0.002 --csm3-spacings 0.004
+    /usr/bin/python3 scripts/study_benchmarks_csm.py --reuse --cases csm3 --csm3-spacings 0.0005 --csm3-long-spacings 0.004 0.002 0.001 --doc /tmp/csm3.md
+                                                                     # one case at one spacing, with the window table
 
 Runs go to out/study_csm/<case>_dx<spacing>/ (scene copy beside it). Needs build/bin/fsi-structure
 and build/bin/fsi-beam. CSM3 runs to --csm3-end seconds (default 2.6; the paper runs 10) and reports
@@ -86,6 +88,20 @@ def order(errors):
     return ", ".join(out) if out else "-"
 
 
+def second_mode(t, u, end):
+    """the largest spectral peak of u between 4 and 10 Hz (the flag's second bending mode), from a
+    Hann-windowed FFT of u resampled on [0, end]: frequency resolution 1/end"""
+    import numpy as np
+    tt = np.linspace(0.0, end, 20001)
+    uu = np.interp(tt, t, u)
+    w = np.hanning(len(tt))
+    amp = np.abs(np.fft.rfft((uu - uu.mean()) * w)) * 2 / w.sum()
+    fr = np.fft.rfftfreq(len(tt), tt[1] - tt[0])
+    band = (fr > 4) & (fr < 10)
+    k = np.argmax(amp[band])
+    return "%.2f ± %.2f, %.2f" % (fr[band][k], 0.5 / end, amp[band][k])
+
+
 def window_table(a, pd_exe):
     """u_y(A) of CSM3 over three statistics windows, LPS at --csm3-long-spacings and the beam."""
     T, end = 2.6, a.csm3_long_end
@@ -94,8 +110,9 @@ def window_table(a, pd_exe):
         PUBLISHED["csm3"]["uy_mean"] - PUBLISHED["csm3"]["uy_amplitude"]
     lines = ["", "CSM3 u_y(A) over other statistics windows (runs to t = %g s; published max %+.3f mm, min %.3f mm, "
              "i.e. mean %.3f ± %.3f):" % (end, pub_max, pub_min, PUBLISHED["csm3"]["uy_mean"], PUBLISHED["csm3"]["uy_amplitude"]), "",
-             "| model, spacing | window (s) | max (mm) | min (mm) | mean (mm) | mean error | amplitude error | frequency error | cost |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "| model, spacing | window (s) | max (mm) | min (mm) | mean (mm) | mean error | amplitude error | frequency error | "
+             "2nd mode: f (Hz), amplitude (mm), FFT of the whole run | cost |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     series = []
     for h in sorted(a.csm3_long_spacings, reverse=True):
         name = "csm3_t%g_dx%g" % (end, h)
@@ -110,21 +127,25 @@ def window_table(a, pd_exe):
                        "%d steps, %.0f s CPU" % (d["steps"], d.get("cpu_time_s", float("nan")))))
     with open(os.path.join(a.out, "csm3_beam", "structure_tip.csv")) as f:
         r = list(csv.DictReader(f))
-    series.append(("beam, 80 elements", [float(x["t_s"]) for x in r], [1e3 * float(x["tip_uy_m"]) for x in r], "-"))
+    beam = json.load(open(os.path.join(a.out, "csm3_beam", "structure.summary.json")))
+    series.append(("beam, 80 elements", [float(x["t_s"]) for x in r], [1e3 * float(x["tip_uy_m"]) for x in r],
+                   "%.1f s CPU" % beam.get("cpu_time_s", float("nan"))))
     for how, t, uy, cost in series:
         if t[-1] < end - 1e-9:
             sys.exit("%s ends at t = %g s, before %g s" % (how, t[-1], end))
         for w in windows:
             sel = [u for tt, u in zip(t, uy) if w[0] <= tt <= w[1]]
             mean, amp, f = stats(t, uy, *w)
-            lines.append("| %s | %g–%g | %+.3f | %.3f | %.3f | %+.2f %% | %+.2f %% | %+.2f %% | %s |" % (
+            lines.append("| %s | %g–%g | %+.3f | %.3f | %.3f | %+.2f %% | %+.2f %% | %+.2f %% | %s | %s |" % (
                 how, w[0], w[1], max(sel), min(sel), mean, err(mean, PUBLISHED["csm3"]["uy_mean"]),
-                err(amp, PUBLISHED["csm3"]["uy_amplitude"]), err(f, PUBLISHED["csm3"]["uy_frequency"]), cost))
+                err(amp, PUBLISHED["csm3"]["uy_amplitude"]), err(f, PUBLISHED["csm3"]["uy_frequency"]),
+                second_mode(t, uy, end) if w == (0.0, end) else "", cost))
     return lines
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--cases", nargs="+", default=["csm1", "csm2", "csm3"], choices=["csm1", "csm2", "csm3"])
     ap.add_argument("--spacings", type=float, nargs="+", default=[0.004, 0.002, 0.001])
     ap.add_argument("--csm3-spacings", type=float, nargs="+", default=[0.004, 0.002, 0.001])
     ap.add_argument("--csm3-end", type=float, default=2.6, help="end time of new CSM3 runs (s)")
@@ -142,7 +163,7 @@ def main():
     beam_exe = os.path.join(ROOT, "build", "bin", "fsi-beam")
 
     rows, orders = [], []
-    for case in ("csm1", "csm2", "csm3"):
+    for case in a.cases:
         spacings = a.csm3_spacings if case == "csm3" else a.spacings
         errs = {}
         for h in sorted(spacings, reverse=True):
@@ -174,7 +195,7 @@ def main():
             orders.append((case.upper(), q, ", ".join("%+.2f %%" % e for _, e in es), order(es)))
 
     # the co-rotational beam
-    for case in ("csm1", "csm2", "csm3"):
+    for case in a.cases:
         name = case + "_beam"
         d = run(beam_exe, os.path.join(ROOT, "configs", "turek_hron", name + ".toml"), os.path.join(a.out, name), a.reuse)
         h = d["headline"]
@@ -209,7 +230,7 @@ def main():
               "| case | quantity | errors | observed order |", "| --- | --- | --- | --- |"]
     for c, q, es, o in orders:
         lines.append("| %s | %s | %s | %s |" % (c, q, es, o))
-    if a.csm3_long_spacings:
+    if a.csm3_long_spacings and "csm3" in a.cases:
         lines += window_table(a, pd_exe)
     with open(a.doc, "w") as f:
         f.write("\n".join(lines) + "\n")
