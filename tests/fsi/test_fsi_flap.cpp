@@ -63,8 +63,12 @@ LaunchResult launch(const std::string& scene, const std::string& tag) {
 // two solutions converged to the coupling tolerance 1e-3 differ by this much). The band, 0.3 %,
 // is twice that spread; the former 2 % was 25 times the drift. An intended change of the solvers
 // or of the scene (e.g. issue 17's settings) moves it: rerun the command above and put the new
-// value and commit here.
-constexpr double kRegressionTip_m = 2.635938708e-3, kRegressionBand = 3e-3;
+// value and commit here. Since the watch probe (issue 15: u at the requested point A = (0.0155,
+// 0.01) on the flap's top face by the least-squares fit, not at the nearest node (0.01545,
+// 0.00995) half a spacing inside) it is 2.649873691e-3 m (+0.529 %) with the coupled solution
+// bitwise unchanged (fluid_interface.csv identical); OMP_NUM_THREADS=1 and 2 give the same value;
+// implicit parallel 2.645968e-3 (-0.15 %, as before).
+constexpr double kRegressionTip_m = 2.649873691e-3, kRegressionBand = 3e-3;
 
 bool no_process_left(const fs::path& out) { return fsi::testing::no_process_left(out.string()); }
 
