@@ -129,7 +129,7 @@ TEST(CoupledFlap, ExplicitDivergenceIsDetectedAndStoppedWithoutNaN) {
     for (std::size_t b = 0; b < 3; ++b) {
       const auto first = swing.end() - 9 + long(3 * b);
       const double m = *std::max_element(first, first + 3);
-      if (b > 0) EXPECT_GE(m, 1.5 * prev) << what << ": block " << b << " of the last nine windows";
+      if (b > 0) { EXPECT_GE(m, 1.5 * prev) << what << ": block " << b << " of the last nine windows"; }
       prev = m;
     }
     std::printf("[ flap     ] explicit: %s swing grows %.3g -> %.3g over the last nine windows\n", what,

@@ -140,7 +140,7 @@ TEST(SurfaceMarkers, RetractionMovesMarkersIntoTheBodyAndLeavesAMembrane) {
   fa::retract_chain(chains[0], r);
   for (std::size_t l = 0; l < before.dv.size(); ++l) {
     const double x0 = before.xy[2 * l], y0 = before.xy[2 * l + 1], x = chains[0].xy[2 * l], y = chains[0].xy[2 * l + 1];
-    if (y0 < 0.9) EXPECT_NEAR(std::fabs(x - x0), r, 1e-12) << l;  // on a face: r across it, inward
+    if (y0 < 0.9) { EXPECT_NEAR(std::fabs(x - x0), r, 1e-12) << l; }  // on a face: r across it, inward
     EXPECT_GT(x, 1.0) << l;
     EXPECT_LT(x, 1.1) << l;
     EXPECT_LT(y, 1.0) << l;

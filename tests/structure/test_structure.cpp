@@ -260,7 +260,7 @@ TEST(PdModel, SurfaceCorrectionRestoresBulkEnergyUnderUniformStrain) {
     const double nu = 1.0 / 3.0, E = c.youngs_modulus_Pa;
     const double W = 0.5 * E / (1 - nu * nu) * eps * eps * 0.04 * 0.04 * 1e-3;  // uniaxial strain
     const double ratio = m.strain_energy_J() / W;
-    if (corr) EXPECT_NEAR(ratio, 1.0, 0.02) << "corrected";
+    if (corr) { EXPECT_NEAR(ratio, 1.0, 0.02) << "corrected"; }
     else EXPECT_LT(ratio, 0.98) << "uncorrected surfaces are soft";
   }
 }
@@ -599,7 +599,7 @@ TEST(Fracture, NoBondBreaksInCompressionAllBreakInTension) {
     m.set_displacement([&](double x, double y, double& ux, double& uy) { ux = eps * x; uy = eps * y; });
     std::vector<double> fx, fy;
     m.internal_force(fx, fy);  // every bond has s = ε
-    if (eps < 0) EXPECT_EQ(m.num_broken_bonds(), 0) << "compression ε = " << eps;
+    if (eps < 0) { EXPECT_EQ(m.num_broken_bonds(), 0) << "compression ε = " << eps; }
     else EXPECT_EQ(m.num_broken_bonds(), m.num_bonds());
     m.set_displacement([](double, double, double& ux, double& uy) { ux = uy = 0; });
     m.internal_force(fx, fy);
