@@ -146,6 +146,10 @@ def ibm_setting(text):
             s += f", rms Δv < {float(m.group(1)):g} m/s"
         if re.search(r'^extrapolation\s*=\s*"linear"', seg, re.M):
             s += ", linear first iterate"
+    if re.search(r'^enclosed_fluid\s*=\s*"measured"', text, re.M):
+        s += ", enclosed fluid"
+    if re.search(r'^marker_position\s*=\s*"midpoint"', text, re.M):
+        s += ", midpoint markers"
     return s
 
 
