@@ -449,8 +449,8 @@ void PdModel::force_kernel_impl() {
       const double* uyj = uy + o.shift;
       double* fxj = fx + o.shift;
       double* fyj = fy + o.shift;
-      double* jxj = jx + o.shift;
-      double* jyj = jy + o.shift;
+      double* jxj = Fracture ? nullptr : jx + o.shift;  // (no arithmetic on the fracture path's null)
+      double* jyj = Fracture ? nullptr : jy + o.shift;
       {
         // this tile's sites g whose partner g + shift is a lattice site
         const long s0 = std::max(t * tile, -o.shift), s1 = std::min(std::min(long(ns_), (t + 1) * tile), long(ns_) - o.shift);
