@@ -107,6 +107,11 @@ const BadScene cases[] = {
      "substeps = 34 ", "substeps = 10 "},
     {"structure_interface_unknown", "flap_re125_c1e5", "interface = \"body_surface\"", "interface = \"outline\"",
      "structure.coupling.interface", true},
+    // the coupled fluid's enclosed fluid and marker position: a choice from a list
+    {"fluid_enclosed_fluid_unknown", "turek_hron/fsi3", "enclosed_fluid = \"measured\"", "enclosed_fluid = \"yes\"",
+     "fluid.coupling.enclosed_fluid", true},
+    {"fluid_marker_position_unknown", "turek_hron/fsi3", "marker_position = \"midpoint\"", "marker_position = \"middle\"",
+     "fluid.coupling.marker_position", true},
     // [coupling.acceleration] has one reader (fsi::acceleration::read_scene): its limits, at --check
     {"coupling_acceleration_relaxation_above_1", "flap_re125_c1e5", "relaxation = 0.1 ", "relaxation = 1.5 ",
      "coupling.acceleration.relaxation", true},
