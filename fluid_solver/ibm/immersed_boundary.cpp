@@ -47,18 +47,18 @@ void DeformableSurface::set_markers(std::span<const double> xy, std::span<const 
   }
 }
 
-std::array<double, 2> DeformableSurface::total_force_on_fluid_nd() const {
-  std::array<double, 2> f{0, 0};
-  for (std::size_t l = 0; l < size(); ++l) { f[0] += force_step_[2 * l]; f[1] += force_step_[2 * l + 1]; }
-  return f;
-}
-
-std::array<double, 2> DeformableSurface::total_interface_force_nd() const {
-  const auto f = interface_force_nd();
+namespace {
+// Σ_l of an interleaved (x, y) per-marker vector
+std::array<double, 2> sum_xy(std::span<const double> f) {
   std::array<double, 2> t{0, 0};
-  for (std::size_t l = 0; l < size(); ++l) { t[0] += f[2 * l]; t[1] += f[2 * l + 1]; }
+  for (std::size_t l = 0; 2 * l + 1 < f.size(); ++l) { t[0] += f[2 * l]; t[1] += f[2 * l + 1]; }
   return t;
 }
+}  // namespace
+
+std::array<double, 2> DeformableSurface::total_force_on_fluid_nd() const { return sum_xy(force_step_); }
+
+std::array<double, 2> DeformableSurface::total_interface_force_nd() const { return sum_xy(interface_force_nd()); }
 
 void DeformableSurface::measure_enclosed_fluid(double outline_offset) {
   if (size() < 3)
